@@ -1,0 +1,96 @@
+// stillpoint-slam: command line -> config -> dataset -> outputs. The only place that exits: the
+// library throws sp::Error, and main() turns it into one clear message and a non-zero exit code.
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+
+#include <cstdint>
+#include <iostream>
+#include <opencv2/core/version.hpp>
+
+#include "core/error.h"
+#include "system/config.h"
+#include "system/dataset_check.h"
+
+#ifndef STILLPOINT_VERSION
+#define STILLPOINT_VERSION "unknown"
+#endif
+
+namespace {
+
+constexpr int kExitUsage = 2;
+constexpr int kExitFailure = 1;
+
+struct Arguments {
+  std::string config;
+  std::string dataset;
+  std::string out;
+  std::string association;
+  bool sequential = false;
+  std::size_t max_frames = SIZE_MAX;
+  std::size_t start_frame = 0;
+  bool dry_run = false;
+  bool print_config = false;
+  std::string log_level = "info";
+};
+
+void add_options(CLI::App& app, Arguments& args) {
+  app.add_option("--config", args.config, "run configuration (YAML, see configs/)")->required();
+  app.add_option("--dataset", args.dataset, "dataset folder (TUM, EuRoC, KITTI or stillpoint layout)");
+  app.add_option("--out", args.out, "output folder for trajectories and the run record");
+  app.add_option("--association", args.association,
+                 "TUM: an association file 't rgb t depth' to use instead of matching by time");
+  app.add_flag("--sequential", args.sequential, "run every stage on one thread in a fixed order");
+  app.add_option("--max-frames", args.max_frames, "process at most N frames")->check(CLI::PositiveNumber);
+  app.add_option("--start-frame", args.start_frame, "skip the first N frames");
+  app.add_flag("--dry-run", args.dry_run, "validate the config and every dataset frame, print a summary");
+  app.add_flag("--print-config", args.print_config, "print the resolved configuration as YAML");
+  app.add_option("--log-level", args.log_level, "trace, debug, info, warn, error or off")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
+  app.set_version_flag("--version", std::string("stillpoint-slam ") + STILLPOINT_VERSION +
+                                        "\nOpenCV " + CV_VERSION);
+}
+
+int run(const Arguments& args) {
+  spdlog::set_level(spdlog::level::from_str(args.log_level));
+  const sp::SlamConfig config = sp::load_config(args.config);
+  if (args.print_config) std::cout << sp::config_to_yaml(config);
+  if (args.dataset.empty()) {
+    if (args.print_config) return 0;
+    throw sp::Error("--dataset is required (the dataset folder to run on)");
+  }
+  sp::DatasetCheckOptions check_options;
+  check_options.association_file = args.association;
+  check_options.start_frame = args.start_frame;
+  check_options.max_frames = args.max_frames;
+  if (!args.dry_run) {
+    throw sp::Error(
+        "full SLAM runs are not available in this build yet (tracking and mapping land with the "
+        "SLAM core); use --dry-run to validate a config and dataset");
+  }
+  const sp::DatasetSummary summary = sp::check_dataset(config, args.dataset, check_options);
+  for (const std::string& problem : summary.problems) spdlog::warn("skipped: {}", problem);
+  std::cout << sp::format_summary(summary);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Stillpoint visual SLAM (RGB-D and stereo) with dynamic-object masking"};
+  Arguments args;
+  add_options(app, args);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : kExitUsage;
+  }
+  try {
+    return run(args);
+  } catch (const sp::Error& e) {
+    std::cerr << "stillpoint-slam: error: " << e.what() << "\n";
+    return kExitFailure;
+  } catch (const std::exception& e) {
+    std::cerr << "stillpoint-slam: internal error: " << e.what() << "\n";
+    return kExitFailure;
+  }
+}

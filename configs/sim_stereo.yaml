@@ -1,0 +1,25 @@
+# The simulated camera of Stillpoint's scenario generator (`stillpoint sim`), the reference's
+# Gazebo camera: 540x540 at 30 Hz, fx = fy = 477.225, cx = cy = 270.5, no distortion, depth
+# 0.05-10 m, stereo baseline 0.07 m. Stereo output is written in our own layout (docs/formats.md).
+dataset:
+  layout: stillpoint
+  on_bad_frame: stop          # generated data has no bad frames: any is a bug
+camera:
+  type: stereo
+  width: 540                  # [px]
+  height: 540                 # [px]
+  fps: 30.0                   # [Hz]
+  fx: 477.225                 # [px]
+  fy: 477.225                 # [px]
+  cx: 270.5                   # [px]
+  cy: 270.5                   # [px]
+  depth_near: 0.05            # [m] the simulated sensor's range
+  depth_far: 10.0             # [m]
+  rectified: true             # the simulator renders rectified pairs
+  baseline: 0.07              # [m]
+orb:
+  n_features: 1000            # features per frame
+  scale_factor: 1.2           # pyramid scale step
+  levels: 8                   # pyramid levels
+  ini_fast: 20                # FAST threshold tried first
+  min_fast: 7                 # fallback FAST threshold

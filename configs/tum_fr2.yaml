@@ -1,0 +1,35 @@
+# TUM RGB-D Freiburg 2 sequences (fr2/*): Kinect v1 'freiburg2'.
+# Intrinsics and distortion: TUM RGB-D benchmark, "Intrinsic Camera Calibration of the Kinect"
+# (the colour camera; depth images are registered to it). Depth PNGs are 16-bit, 5000 units per metre.
+dataset:
+  layout: tum                 # rgb.txt + depth.txt + groundtruth.txt
+  association_max_dt: 0.02    # [s] max |t_rgb - t_depth| of an rgb/depth pair (TUM associate.py default)
+  on_bad_frame: stop          # fail on a missing or corrupt frame (skip: warn, count, continue)
+camera:
+  type: rgbd                  # colour + registered depth
+  width: 640                  # [px]
+  height: 480                 # [px]
+  fps: 30.0                   # [Hz] Kinect v1 frame rate
+  fx: 520.908620                # [px] focal length along x
+  fy: 521.007327                # [px] focal length along y
+  cx: 325.141442                # [px] principal point x
+  cy: 249.701764                # [px] principal point y
+  k1: 0.231222                  # radial distortion (r^2)
+  k2: -0.784899                  # radial distortion (r^4)
+  p1: -0.003257                  # tangential distortion
+  p2: -0.000105                  # tangential distortion
+  k3: 0.917205                  # radial distortion (r^6)
+  depth_factor: 5000.0        # raw depth units per metre (TUM 16-bit PNG)
+  virtual_baseline: 0.08      # [m] virtual stereo baseline for RGB-D points (ORB-SLAM's bf = 40 at fx ~ 517)
+  depth_near: 0.1             # [m] nearer depths are treated as missing
+  depth_far: 8.0              # [m] Kinect v1 depth is unreliable beyond ~8 m
+orb:
+  n_features: 1000            # features per frame (the reference's TUM setting)
+  scale_factor: 1.2           # pyramid scale step
+  levels: 8                   # pyramid levels
+  ini_fast: 20                # FAST threshold tried first
+  min_fast: 7                 # FAST threshold for cells where ini_fast finds nothing
+dynamic:
+  enabled: false              # set true to mask people (see configs/README.md)
+  model: ../../shared/models/yolo11n-seg-480x640-dq.onnx  # relative to this file
+  classes: [person]           # COCO names treated as dynamic

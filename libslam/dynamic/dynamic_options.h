@@ -1,0 +1,57 @@
+#pragma once
+// Options of the `dynamic` config section: which pixels are masked as potentially moving.
+// Defaults follow the reference (YOLO11-ORBSLAM3): confidence 0.5, NMS IoU 0.6, mask threshold 0.5,
+// 640 input, people only.
+#include <string>
+#include <vector>
+
+#include "core/options.h"
+
+namespace sp {
+
+enum class MaskSource {
+  Yolo,    // YOLO-seg ONNX model run with OpenCV DNN
+  Folder,  // one PNG mask per frame from a folder (e.g. the simulator's ground truth)
+  None,    // no masking
+};
+const EnumNames<MaskSource>& enum_names(MaskSource);
+
+enum class MaskPolicy {
+  Sync,   // each frame waits for its own mask
+  Async,  // segmentation runs on the newest frame in its own thread; tracking never waits
+};
+const EnumNames<MaskPolicy>& enum_names(MaskPolicy);
+
+struct DynamicOptions {
+  bool enabled = false;                          // mask dynamic objects at all
+  MaskSource source = MaskSource::Yolo;          // where masks come from
+  ConfigPath model;                              // YOLO-seg ONNX file (relative to the config file)
+  ConfigPath mask_folder;                        // folder source: PNG masks named like the frames
+  MaskPolicy policy = MaskPolicy::Sync;          // sync or async segmentation
+  std::vector<std::string> classes{"person"};    // COCO class names treated as dynamic
+  double confidence = 0.5;                       // minimum class score of a detection
+  double nms_iou = 0.6;                          // IoU above which the weaker box is suppressed
+  double mask_threshold = 0.5;                   // sigmoid(coefficients . prototypes) threshold
+  int input_width = 640;                         // network input width [px], multiple of 32
+  int input_height = 640;                        // network input height [px], multiple of 32
+  int dilation_px = 0;                           // grow masks by this many pixels
+
+  template <class V>
+  void visit(V& v) {
+    v("enabled", enabled, Spec("mask dynamic objects"));
+    v("source", source, Spec("mask source: yolo, folder or none"));
+    v("model", model, Spec("YOLO-seg ONNX model, relative to this file"));
+    v("mask_folder", mask_folder, Spec("folder of per-frame PNG masks, relative to this file"));
+    v("policy", policy, Spec("segmentation policy: sync or async"));
+    v("classes", classes, Spec("COCO class names treated as dynamic"));
+    v("confidence", confidence, Spec("minimum detection score").range(0.0, 1.0));
+    v("nms_iou", nms_iou, Spec("non-maximum suppression IoU").range(0.0, 1.0));
+    v("mask_threshold", mask_threshold, Spec("mask probability threshold").range(0.0, 1.0));
+    v("input_width", input_width, Spec("network input width [px], multiple of 32").range(32, 4096));
+    v("input_height", input_height, Spec("network input height [px], multiple of 32").range(32, 4096));
+    v("dilation_px", dilation_px, Spec("mask dilation [px]").range(0, 200));
+  }
+  void check(Issues& issues, const std::string& prefix) const;
+};
+
+}  // namespace sp

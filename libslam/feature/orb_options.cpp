@@ -1,0 +1,1 @@
+#include "feature/orb_options.h"

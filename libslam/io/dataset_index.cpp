@@ -1,0 +1,292 @@
+#include "io/dataset_index.h"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "core/error.h"
+#include "io/stillpoint_manifest.h"
+#include "io/text_table.h"
+#include "io/yaml_options.h"
+
+namespace sp {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// Applies the bad-frame policy to indexing problems: stop throws the first, skip records them all.
+class ProblemSink {
+ public:
+  ProblemSink(BadFramePolicy policy, std::vector<std::string>& out) : policy_(policy), out_(out) {}
+  void report(const std::string& message) {
+    if (policy_ == BadFramePolicy::Stop) throw DatasetError(message);
+    out_.push_back(message);
+  }
+
+ private:
+  BadFramePolicy policy_;
+  std::vector<std::string>& out_;
+};
+
+std::string relative_name(const fs::path& path, const fs::path& root) {
+  return path.lexically_relative(root).string();
+}
+
+// Drops entries whose files do not exist, and entries that break strictly increasing time.
+void validate_entries(DatasetIndex& index, ProblemSink& sink) {
+  std::vector<FrameEntry> kept;
+  kept.reserve(index.frames.size());
+  const char* second_name = index.sensor == SensorType::Rgbd ? "depth" : "right";
+  const char* first_name = index.sensor == SensorType::Rgbd ? "colour" : "left";
+  for (FrameEntry& entry : index.frames) {
+    if (!fs::is_regular_file(entry.primary)) {
+      sink.report(entry.origin + ": " + first_name + " image " + entry.primary.string() + " does not exist");
+      continue;
+    }
+    if (!fs::is_regular_file(entry.secondary)) {
+      sink.report(entry.origin + ": " + second_name + " image " + entry.secondary.string() +
+                  " does not exist");
+      continue;
+    }
+    if (!kept.empty() && !(kept.back().stamp < entry.stamp)) {
+      const bool duplicate = kept.back().stamp == entry.stamp;
+      sink.report(entry.origin + ": timestamp " + format_seconds(entry.stamp) +
+                  (duplicate ? " is a duplicate of the one at " : " is earlier than the one at ") +
+                  kept.back().origin + " (timestamps must increase)");
+      continue;
+    }
+    kept.push_back(std::move(entry));
+  }
+  index.frames = std::move(kept);
+}
+
+struct StampedFile {
+  Timestamp stamp;
+  fs::path path;
+  std::string origin;
+};
+
+// A TUM list: "timestamp path" per line, '#' comments.
+std::vector<StampedFile> read_tum_list(const fs::path& file, const fs::path& root, ProblemSink& sink) {
+  std::vector<StampedFile> out;
+  for (const TextRow& row : read_text_table(file, ' ')) {
+    const std::string origin = relative_name(file, root) + ":" + std::to_string(row.line);
+    if (row.fields.size() != 2) {
+      sink.report(origin + ": expected 'timestamp filename', got " + std::to_string(row.fields.size()) +
+                  " fields");
+      continue;
+    }
+    const auto stamp = parse_seconds(row.fields[0]);
+    if (!stamp) {
+      sink.report(origin + ": '" + row.fields[0] + "' is not a timestamp in seconds");
+      continue;
+    }
+    out.push_back({*stamp, root / row.fields[1], origin});
+  }
+  return out;
+}
+
+// A TUM RGB-D folder: rgb.txt + depth.txt, associated by time (or by an association file).
+DatasetIndex index_tum(const fs::path& root, const IndexOptions& options, ProblemSink& sink) {
+  DatasetIndex index;
+  index.layout = "tum";
+  index.sensor = SensorType::Rgbd;
+  if (!options.association_file.empty()) {
+    for (const TextRow& row : read_text_table(options.association_file, ' ')) {
+      const std::string origin = options.association_file.filename().string() + ":" + std::to_string(row.line);
+      const auto stamp = row.fields.size() == 4 ? parse_seconds(row.fields[0]) : std::nullopt;
+      if (!stamp || !parse_seconds(row.fields[2])) {
+        sink.report(origin + ": expected 't_rgb rgb_file t_depth depth_file'");
+        continue;
+      }
+      index.frames.push_back({*stamp, root / row.fields[1], root / row.fields[3], origin});
+    }
+  } else {
+    const std::vector<StampedFile> rgb = read_tum_list(root / "rgb.txt", root, sink);
+    const std::vector<StampedFile> depth = read_tum_list(root / "depth.txt", root, sink);
+    std::vector<Timestamp> rgb_stamps, depth_stamps;
+    for (const auto& item : rgb) rgb_stamps.push_back(item.stamp);
+    for (const auto& item : depth) depth_stamps.push_back(item.stamp);
+    const auto pairs = associate_stamps(rgb_stamps, depth_stamps, options.association_max_dt);
+    std::size_t next = 0;
+    for (const auto& [i, j] : pairs) {
+      for (; next < i; ++next) {
+        sink.report(rgb[next].origin + ": no depth image within " +
+                    std::to_string(options.association_max_dt) + " s of rgb timestamp " +
+                    format_seconds(rgb[next].stamp));
+      }
+      next = i + 1;
+      index.frames.push_back({rgb[i].stamp, rgb[i].path, depth[j].path, rgb[i].origin});
+    }
+    for (; next < rgb.size(); ++next) {
+      sink.report(rgb[next].origin + ": no depth image within " +
+                  std::to_string(options.association_max_dt) + " s of rgb timestamp " +
+                  format_seconds(rgb[next].stamp));
+    }
+  }
+  if (fs::is_regular_file(root / "groundtruth.txt")) {
+    index.groundtruth = root / "groundtruth.txt";
+  } else {
+    index.groundtruth_note = "no groundtruth.txt";
+  }
+  return index;
+}
+
+// EuRoC / ASL: mav0/cam0/data.csv and mav0/cam1/data.csv ("timestamp_ns,filename"), pairs by equal stamp.
+DatasetIndex index_euroc(const fs::path& root, ProblemSink& sink) {
+  const fs::path mav0 = fs::is_directory(root / "mav0") ? root / "mav0" : root;
+  DatasetIndex index;
+  index.layout = "euroc";
+  index.sensor = SensorType::Stereo;
+  auto read_camera = [&](const char* camera) {
+    std::vector<StampedFile> out;
+    const fs::path csv = mav0 / camera / "data.csv";
+    for (const TextRow& row : read_text_table(csv, ',')) {
+      const std::string origin = relative_name(csv, root) + ":" + std::to_string(row.line);
+      const auto stamp = row.fields.size() == 2 ? parse_nanoseconds(row.fields[0]) : std::nullopt;
+      if (!stamp) {
+        sink.report(origin + ": expected 'timestamp_ns,filename'");
+        continue;
+      }
+      out.push_back({*stamp, mav0 / camera / "data" / row.fields[1], origin});
+    }
+    return out;
+  };
+  const std::vector<StampedFile> left = read_camera("cam0");
+  const std::vector<StampedFile> right = read_camera("cam1");
+  for (const StampedFile& l : left) {
+    const auto match = std::find_if(right.begin(), right.end(),
+                                    [&](const StampedFile& r) { return r.stamp == l.stamp; });
+    if (match == right.end()) {
+      sink.report(l.origin + ": no cam1 (right) image with timestamp " + std::to_string(l.stamp.ns) +
+                  " ns in " + relative_name(mav0 / "cam1" / "data.csv", root));
+      continue;
+    }
+    index.frames.push_back({l.stamp, l.path, match->path, l.origin});
+  }
+  const fs::path gt = mav0 / "state_groundtruth_estimate0" / "data.csv";
+  if (fs::is_regular_file(gt)) {
+    index.groundtruth = gt;
+  } else {
+    index.groundtruth_note = "no " + relative_name(gt, root);
+  }
+  return index;
+}
+
+// KITTI odometry: times.txt (seconds), image_0/NNNNNN.png (left), image_1/NNNNNN.png (right).
+DatasetIndex index_kitti(const fs::path& root, ProblemSink& sink) {
+  DatasetIndex index;
+  index.layout = "kitti";
+  index.sensor = SensorType::Stereo;
+  std::size_t frame = 0;
+  for (const TextRow& row : read_text_table(root / "times.txt", ' ')) {
+    const std::string origin = "times.txt:" + std::to_string(row.line);
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06zu.png", frame++);
+    char* end = nullptr;
+    const double seconds = row.fields.size() == 1 ? std::strtod(row.fields[0].c_str(), &end) : NAN;
+    if (!end || *end != '\0' || !std::isfinite(seconds) || seconds < 0) {
+      sink.report(origin + ": expected one time in seconds");
+      continue;
+    }
+    index.frames.push_back({Timestamp::from_seconds(seconds), root / "image_0" / name,
+                            root / "image_1" / name, origin});
+  }
+  index.groundtruth_note = "KITTI keeps poses outside the sequence folder (poses/NN.txt)";
+  return index;
+}
+
+// Our own layout (docs/formats.md): dataset.yaml + a frame list "timestamp primary secondary".
+DatasetIndex index_stillpoint(const fs::path& root, ProblemSink& sink) {
+  const StillpointManifest manifest = read_options_file<StillpointManifest>(root / kStillpointManifest);
+  DatasetIndex index;
+  index.layout = "stillpoint";
+  index.sensor = manifest.sensor;
+  const fs::path list = root / manifest.frames;
+  for (const TextRow& row : read_text_table(list, ' ')) {
+    const std::string origin = relative_name(list, root) + ":" + std::to_string(row.line);
+    const auto stamp = row.fields.size() == 3 ? parse_seconds(row.fields[0]) : std::nullopt;
+    if (!stamp) {
+      sink.report(origin + ": expected 'timestamp primary_file secondary_file'");
+      continue;
+    }
+    index.frames.push_back({*stamp, root / row.fields[1], root / row.fields[2], origin});
+  }
+  if (!manifest.groundtruth.empty() && fs::is_regular_file(root / manifest.groundtruth)) {
+    index.groundtruth = root / manifest.groundtruth;
+  } else {
+    index.groundtruth_note = manifest.groundtruth.empty() ? "none listed in dataset.yaml"
+                                                          : "missing " + manifest.groundtruth;
+  }
+  return index;
+}
+
+}  // namespace
+
+DatasetLayout detect_layout(const fs::path& root) {
+  if (fs::is_regular_file(root / kStillpointManifest)) return DatasetLayout::Stillpoint;
+  if (fs::is_regular_file(root / "rgb.txt") && fs::is_regular_file(root / "depth.txt")) return DatasetLayout::Tum;
+  if (fs::is_regular_file(root / "mav0" / "cam0" / "data.csv") || fs::is_regular_file(root / "cam0" / "data.csv")) {
+    return DatasetLayout::Euroc;
+  }
+  if (fs::is_regular_file(root / "times.txt") && fs::is_directory(root / "image_0")) return DatasetLayout::Kitti;
+  throw DatasetError(root.string() +
+                     ": not a dataset folder of a known layout; looked for dataset.yaml (stillpoint), "
+                     "rgb.txt + depth.txt (tum), mav0/cam0/data.csv (euroc), times.txt + image_0/ (kitti)");
+}
+
+DatasetIndex index_dataset(const fs::path& root, const IndexOptions& options) {
+  if (!fs::is_directory(root)) throw DatasetError(root.string() + ": no such dataset folder");
+  const DatasetLayout layout = options.layout == DatasetLayout::Auto ? detect_layout(root) : options.layout;
+  DatasetIndex index;
+  std::vector<std::string> problems;
+  ProblemSink sink(options.on_bad_frame, problems);
+  switch (layout) {
+    case DatasetLayout::Tum: index = index_tum(root, options, sink); break;
+    case DatasetLayout::Euroc: index = index_euroc(root, sink); break;
+    case DatasetLayout::Kitti: index = index_kitti(root, sink); break;
+    case DatasetLayout::Stillpoint: index = index_stillpoint(root, sink); break;
+    case DatasetLayout::Auto: break;
+  }
+  index.root = root;
+  validate_entries(index, sink);
+  index.problems.insert(index.problems.begin(), problems.begin(), problems.end());
+  if (index.frames.empty()) {
+    throw DatasetError(root.string() + ": the " + index.layout + " dataset has no usable frames" +
+                       (problems.empty() ? "" : " (first problem: " + problems.front() + ")"));
+  }
+  return index;
+}
+
+std::vector<std::pair<std::size_t, std::size_t>> associate_stamps(const std::vector<Timestamp>& a,
+                                                                  const std::vector<Timestamp>& b,
+                                                                  double max_dt_seconds) {
+  const std::int64_t max_dt = static_cast<std::int64_t>(std::llround(max_dt_seconds * 1e9));
+  struct Candidate {
+    std::int64_t dt;
+    std::size_t i, j;
+  };
+  std::vector<Candidate> candidates;
+  std::size_t start = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    while (start < b.size() && b[start].ns < a[i].ns - max_dt) ++start;
+    for (std::size_t j = start; j < b.size() && b[j].ns <= a[i].ns + max_dt; ++j) {
+      candidates.push_back({std::llabs(a[i].ns - b[j].ns), i, j});
+    }
+  }
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& x, const Candidate& y) { return x.dt < y.dt; });
+  std::vector<bool> used_a(a.size(), false), used_b(b.size(), false);
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  for (const Candidate& c : candidates) {
+    if (used_a[c.i] || used_b[c.j]) continue;
+    used_a[c.i] = used_b[c.j] = true;
+    pairs.emplace_back(c.i, c.j);
+  }
+  std::sort(pairs.begin(), pairs.end());
+  return pairs;
+}
+
+}  // namespace sp

@@ -1,0 +1,36 @@
+#pragma once
+// The whole run configuration: one YAML file with one section per module. Sections not listed
+// here (tracking, mapping, loop, output) arrive with the modules that own them; until then such a
+// key is reported as unknown, like any other.
+#include <filesystem>
+#include <string>
+
+#include "camera/camera_options.h"
+#include "dynamic/dynamic_options.h"
+#include "feature/orb_options.h"
+#include "io/dataset_options.h"
+
+namespace sp {
+
+struct SlamConfig {
+  DatasetOptions dataset;
+  CameraOptions camera;
+  OrbOptions orb;
+  DynamicOptions dynamic;
+
+  template <class V>
+  void visit(V& v) {
+    v.section("dataset", dataset, "how the dataset folder is read");
+    v.section("camera", camera, "camera model, depth and stereo geometry");
+    v.section("orb", orb, "ORB feature extraction");
+    v.section("dynamic", dynamic, "masking of dynamic objects");
+  }
+  void check(Issues&, const std::string&) const {}
+};
+
+// Reads and validates a config file; throws ConfigError listing every problem with its line.
+SlamConfig load_config(const std::filesystem::path& path);
+// The resolved configuration as commented YAML (what --print-config shows).
+std::string config_to_yaml(const SlamConfig& config);
+
+}  // namespace sp

@@ -1,0 +1,63 @@
+#include "system/dataset_check.h"
+
+#include <cstdio>
+#include <sstream>
+
+#include "core/error.h"
+#include "io/frame_source.h"
+
+namespace sp {
+
+DatasetSummary check_dataset(const SlamConfig& config, const std::filesystem::path& root,
+                             const DatasetCheckOptions& options) {
+  IndexOptions index_options;
+  index_options.layout = config.dataset.layout;
+  index_options.association_max_dt = config.dataset.association_max_dt;
+  index_options.on_bad_frame = config.dataset.on_bad_frame;
+  index_options.association_file = options.association_file;
+  DatasetIndex index = index_dataset(root, index_options);
+  if (index.sensor != config.camera.type) {
+    throw ConfigError("camera.type is '" + enum_to_string(config.camera.type) + "' but " + root.string() +
+                      " is a " + enum_to_string(index.sensor) + " dataset (" + index.layout + " layout)");
+  }
+  DatasetSummary summary;
+  summary.layout = index.layout;
+  summary.root = root;
+  summary.sensor = index.sensor;
+  summary.problems = index.problems;
+  summary.has_groundtruth = index.groundtruth.has_value();
+  summary.groundtruth = index.groundtruth ? index.groundtruth->string() : index.groundtruth_note;
+  const FrameSource source(std::move(index), cv::Size(config.camera.width, config.camera.height));
+  summary.frames = source.size();
+  summary.duration_seconds = source.duration_seconds();
+  summary.width = config.camera.width;
+  summary.height = config.camera.height;
+  FrameReader reader(source, config.dataset.on_bad_frame, options.start_frame, options.max_frames);
+  while (reader.next()) ++summary.frames_checked;
+  summary.frames_bad = reader.skipped().size();
+  summary.problems.insert(summary.problems.end(), reader.skipped().begin(), reader.skipped().end());
+  return summary;
+}
+
+std::string format_summary(const DatasetSummary& s) {
+  std::ostringstream out;
+  char duration[32];
+  std::snprintf(duration, sizeof(duration), "%.2f", s.duration_seconds);
+  out << "dataset:      " << s.root.string() << "\n"
+      << "layout:       " << s.layout << "\n"
+      << "sensor:       " << (s.sensor == SensorType::Rgbd ? "rgbd (colour + depth)" : "stereo (left + right)")
+      << "\n"
+      << "frames:       " << s.frames << (s.sensor == SensorType::Stereo ? " stereo pairs" : "") << "\n"
+      << "duration:     " << duration << " s\n"
+      << "resolution:   " << s.width << "x" << s.height << "\n"
+      << "checked:      " << s.frames_checked << " frames decoded, " << s.frames_bad << " bad\n"
+      << "ground truth: " << (s.has_groundtruth ? "yes (" + s.groundtruth + ")" : "no (" + s.groundtruth + ")")
+      << "\n";
+  if (!s.problems.empty()) {
+    out << "problems (" << s.problems.size() << ", skipped):\n";
+    for (const std::string& problem : s.problems) out << "  " << problem << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace sp

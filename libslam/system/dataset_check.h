@@ -1,0 +1,39 @@
+#pragma once
+// Opens a dataset the way a run will, validates every frame, and summarises it (--dry-run).
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "system/config.h"
+
+namespace sp {
+
+struct DatasetSummary {
+  std::string layout;
+  std::filesystem::path root;
+  SensorType sensor = SensorType::Rgbd;
+  std::size_t frames = 0;          // frames in the index (after indexing problems were dropped)
+  std::size_t frames_checked = 0;  // frames decoded and validated
+  std::size_t frames_bad = 0;      // frames that failed validation (skip policy)
+  double duration_seconds = 0.0;
+  int width = 0;
+  int height = 0;
+  bool has_groundtruth = false;
+  std::string groundtruth;  // path, or why there is none
+  std::vector<std::string> problems;  // index and frame problems (skip policy)
+};
+
+struct DatasetCheckOptions {
+  std::filesystem::path association_file;  // TUM only; empty: associate by time
+  std::size_t start_frame = 0;
+  std::size_t max_frames = SIZE_MAX;
+};
+
+// Throws DatasetError / ConfigError (stop policy: on the first bad frame) with a clear message,
+// including a camera type that does not match the dataset's sensor.
+DatasetSummary check_dataset(const SlamConfig& config, const std::filesystem::path& root,
+                             const DatasetCheckOptions& options);
+
+std::string format_summary(const DatasetSummary& summary);
+
+}  // namespace sp
