@@ -34,32 +34,44 @@ std::string relative_name(const fs::path& path, const fs::path& root) {
   return path.lexically_relative(root).string();
 }
 
+// Keeps the items whose stamps strictly increase; reports each one that breaks the order.
+template <class Item>
+void keep_increasing(std::vector<Item>& items, ProblemSink& sink) {
+  std::vector<Item> kept;
+  kept.reserve(items.size());
+  for (Item& item : items) {
+    if (!kept.empty() && !(kept.back().stamp < item.stamp)) {
+      const bool duplicate = kept.back().stamp == item.stamp;
+      sink.report(item.origin + ": timestamp " + format_seconds(item.stamp) +
+                  (duplicate ? " is a duplicate of the one at " : " is earlier than the one at ") +
+                  kept.back().origin + " (timestamps must increase)");
+      continue;
+    }
+    kept.push_back(std::move(item));
+  }
+  items = std::move(kept);
+}
+
 // Drops entries whose files do not exist, and entries that break strictly increasing time.
 void validate_entries(DatasetIndex& index, ProblemSink& sink) {
   std::vector<FrameEntry> kept;
   kept.reserve(index.frames.size());
-  const char* second_name = index.sensor == SensorType::Rgbd ? "depth" : "right";
-  const char* first_name = index.sensor == SensorType::Rgbd ? "colour" : "left";
+  const bool rgbd = index.sensor == SensorType::Rgbd;
   for (FrameEntry& entry : index.frames) {
     if (!fs::is_regular_file(entry.primary)) {
-      sink.report(entry.origin + ": " + first_name + " image " + entry.primary.string() + " does not exist");
-      continue;
-    }
-    if (!fs::is_regular_file(entry.secondary)) {
-      sink.report(entry.origin + ": " + second_name + " image " + entry.secondary.string() +
+      sink.report(entry.origin + ": " + (rgbd ? "colour" : "left") + " image " + entry.primary.string() +
                   " does not exist");
       continue;
     }
-    if (!kept.empty() && !(kept.back().stamp < entry.stamp)) {
-      const bool duplicate = kept.back().stamp == entry.stamp;
-      sink.report(entry.origin + ": timestamp " + format_seconds(entry.stamp) +
-                  (duplicate ? " is a duplicate of the one at " : " is earlier than the one at ") +
-                  kept.back().origin + " (timestamps must increase)");
+    if (!fs::is_regular_file(entry.secondary)) {
+      sink.report(entry.origin + ": " + (rgbd ? "depth" : "right") + " image " + entry.secondary.string() +
+                  " does not exist");
       continue;
     }
     kept.push_back(std::move(entry));
   }
   index.frames = std::move(kept);
+  keep_increasing(index.frames, sink);
 }
 
 struct StampedFile {
@@ -85,6 +97,7 @@ std::vector<StampedFile> read_tum_list(const fs::path& file, const fs::path& roo
     }
     out.push_back({*stamp, root / row.fields[1], origin});
   }
+  keep_increasing(out, sink);
   return out;
 }
 
@@ -152,6 +165,7 @@ DatasetIndex index_euroc(const fs::path& root, ProblemSink& sink) {
       }
       out.push_back({*stamp, mav0 / camera / "data" / row.fields[1], origin});
     }
+    keep_increasing(out, sink);
     return out;
   };
   const std::vector<StampedFile> left = read_camera("cam0");
@@ -225,20 +239,71 @@ DatasetIndex index_stillpoint(const fs::path& root, ProblemSink& sink) {
 
 }  // namespace
 
-DatasetLayout detect_layout(const fs::path& root) {
-  if (fs::is_regular_file(root / kStillpointManifest)) return DatasetLayout::Stillpoint;
-  if (fs::is_regular_file(root / "rgb.txt") && fs::is_regular_file(root / "depth.txt")) return DatasetLayout::Tum;
-  if (fs::is_regular_file(root / "mav0" / "cam0" / "data.csv") || fs::is_regular_file(root / "cam0" / "data.csv")) {
-    return DatasetLayout::Euroc;
+namespace {
+
+struct LayoutMarker {
+  DatasetLayout layout;
+  const char* description;  // what identifies a folder of this layout
+  bool (*present)(const fs::path& root);
+};
+
+const std::vector<LayoutMarker>& layout_markers() {
+  static const std::vector<LayoutMarker> markers{
+      {DatasetLayout::Stillpoint, "dataset.yaml",
+       [](const fs::path& root) { return fs::is_regular_file(root / kStillpointManifest); }},
+      {DatasetLayout::Tum, "rgb.txt + depth.txt",
+       [](const fs::path& root) {
+         return fs::is_regular_file(root / "rgb.txt") && fs::is_regular_file(root / "depth.txt");
+       }},
+      {DatasetLayout::Euroc, "mav0/cam0/data.csv",
+       [](const fs::path& root) {
+         return fs::is_regular_file(root / "mav0" / "cam0" / "data.csv") ||
+                fs::is_regular_file(root / "cam0" / "data.csv");
+       }},
+      {DatasetLayout::Kitti, "times.txt + image_0/",
+       [](const fs::path& root) {
+         return fs::is_regular_file(root / "times.txt") && fs::is_directory(root / "image_0");
+       }},
+  };
+  return markers;
+}
+
+std::string known_layouts() {
+  std::string out;
+  for (const LayoutMarker& marker : layout_markers()) {
+    out += (out.empty() ? "" : ", ") + std::string(marker.description) + " (" + enum_to_string(marker.layout) + ")";
   }
-  if (fs::is_regular_file(root / "times.txt") && fs::is_directory(root / "image_0")) return DatasetLayout::Kitti;
-  throw DatasetError(root.string() +
-                     ": not a dataset folder of a known layout; looked for dataset.yaml (stillpoint), "
-                     "rgb.txt + depth.txt (tum), mav0/cam0/data.csv (euroc), times.txt + image_0/ (kitti)");
+  return out;
+}
+
+}  // namespace
+
+DatasetLayout detect_layout(const fs::path& root) {
+  for (const LayoutMarker& marker : layout_markers()) {
+    if (marker.present(root)) return marker.layout;
+  }
+  throw DatasetError(root.string() + ": not a dataset folder of a known layout; looked for " + known_layouts());
+}
+
+// A layout named in the config must be the folder's: say so plainly rather than fail on a file.
+void require_layout(const fs::path& root, DatasetLayout layout) {
+  for (const LayoutMarker& marker : layout_markers()) {
+    if (marker.layout != layout || marker.present(root)) continue;
+    std::string detected;
+    try {
+      detected = "; it looks like a " + enum_to_string(detect_layout(root)) +
+                 " dataset (set dataset.layout: auto or use a config for that layout)";
+    } catch (const DatasetError&) {
+      detected = "; it is not a dataset folder of any known layout (" + known_layouts() + ")";
+    }
+    throw DatasetError(root.string() + ": dataset.layout is '" + enum_to_string(layout) + "' but the folder has no " +
+                       marker.description + detected);
+  }
 }
 
 DatasetIndex index_dataset(const fs::path& root, const IndexOptions& options) {
   if (!fs::is_directory(root)) throw DatasetError(root.string() + ": no such dataset folder");
+  if (options.layout != DatasetLayout::Auto) require_layout(root, options.layout);
   const DatasetLayout layout = options.layout == DatasetLayout::Auto ? detect_layout(root) : options.layout;
   DatasetIndex index;
   std::vector<std::string> problems;

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <sstream>
 
+#include "camera/stereo_rig.h"
 #include "core/error.h"
 #include "io/frame_source.h"
 
@@ -27,6 +28,12 @@ DatasetSummary check_dataset(const SlamConfig& config, const std::filesystem::pa
   summary.problems = index.problems;
   summary.has_groundtruth = index.groundtruth.has_value();
   summary.groundtruth = index.groundtruth ? index.groundtruth->string() : index.groundtruth_note;
+  if (summary.sensor == SensorType::Stereo) {
+    const StereoRig rig(config.camera);
+    summary.rectifies = rig.needs_rectification();
+    summary.rectified_fx = rig.rectified().intrinsics().fx;
+    summary.baseline = rig.baseline();
+  }
   const FrameSource source(std::move(index), cv::Size(config.camera.width, config.camera.height));
   summary.frames = source.size();
   summary.duration_seconds = source.duration_seconds();
@@ -49,7 +56,14 @@ std::string format_summary(const DatasetSummary& s) {
       << "\n"
       << "frames:       " << s.frames << (s.sensor == SensorType::Stereo ? " stereo pairs" : "") << "\n"
       << "duration:     " << duration << " s\n"
-      << "resolution:   " << s.width << "x" << s.height << "\n"
+      << "resolution:   " << s.width << "x" << s.height << "\n";
+  if (s.sensor == SensorType::Stereo) {
+    char stereo[96];
+    std::snprintf(stereo, sizeof(stereo), "fx %.3f px, baseline %.4f m", s.rectified_fx, s.baseline);
+    out << "stereo:       " << (s.rectifies ? "raw pair, rectified at start-up: " : "rectified pair: ") << stereo
+        << "\n";
+  }
+  out
       << "checked:      " << s.frames_checked << " frames decoded, " << s.frames_bad << " bad\n"
       << "ground truth: " << (s.has_groundtruth ? "yes (" + s.groundtruth + ")" : "no (" + s.groundtruth + ")")
       << "\n";

@@ -21,6 +21,10 @@ struct DatasetSummary {
   bool has_groundtruth = false;
   std::string groundtruth;  // path, or why there is none
   std::vector<std::string> problems;  // index and frame problems (skip policy)
+  // Stereo: the geometry every frame is brought into (after rectification of raw pairs).
+  bool rectifies = false;
+  double rectified_fx = 0.0;
+  double baseline = 0.0;
 };
 
 struct DatasetCheckOptions {

@@ -1,0 +1,106 @@
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "core/issues.h"
+#include "core/options.h"
+#include "core/se3.h"
+#include "core/strings.h"
+#include "core/timestamp.h"
+
+namespace sp {
+namespace {
+
+TEST(Timestamp, ParsesDecimalSecondsExactly) {
+  EXPECT_EQ(parse_seconds("1305031229.528748")->ns, 1305031229528748000LL);
+  EXPECT_EQ(parse_seconds("12")->ns, 12000000000LL);
+  EXPECT_EQ(parse_seconds("0.000000001")->ns, 1);
+  EXPECT_FALSE(parse_seconds("abc"));
+  EXPECT_FALSE(parse_seconds("-1.0"));
+  EXPECT_FALSE(parse_seconds("1.0000000001"));  // more than nanosecond precision
+  EXPECT_FALSE(parse_seconds(""));
+}
+
+TEST(Timestamp, FormatRoundTripsToTheNanosecond) {
+  const Timestamp t = *parse_nanoseconds("1403715273262142976");
+  EXPECT_EQ(format_seconds(t), "1403715273.262142976");
+  EXPECT_EQ(parse_seconds(format_seconds(t))->ns, t.ns);
+  EXPECT_FALSE(parse_nanoseconds("12a"));
+}
+
+TEST(Strings, EditDistanceAndClosestMatch) {
+  EXPECT_EQ(edit_distance("kitten", "sitting"), 3u);
+  EXPECT_EQ(edit_distance("", "abc"), 3u);
+  EXPECT_EQ(edit_distance("chiar", "chair"), 1u);  // a swap of neighbours is one edit
+  EXPECT_EQ(closest_match("depth_factr", {"depth_far", "depth_factor", "fx"}), "depth_factor");
+  EXPECT_EQ(closest_match("zzzzzz", {"fx", "fy"}), "");
+}
+
+TEST(Issues, FormatsEveryProblemWithLineAndExpectation) {
+  Issues issues;
+  issues.add("camera.fx", "abc", "a finite number", 4);
+  issues.add_message("camera.fz", "unknown key", 7);
+  const std::string text = issues.format("cam.yaml");
+  EXPECT_NE(text.find("cam.yaml: 2 problems"), std::string::npos);
+  EXPECT_NE(text.find("line 4: camera.fx = 'abc': expected a finite number"), std::string::npos);
+  EXPECT_NE(text.find("line 7: camera.fz: unknown key"), std::string::npos);
+  EXPECT_THROW(issues.throw_if_any("cam.yaml"), ConfigError);
+  EXPECT_NO_THROW(Issues().throw_if_any("x"));
+}
+
+TEST(Spec, RangesDescribeWhatIsAccepted) {
+  EXPECT_EQ(Spec("").range(1, 16).number_problem(4), "");
+  EXPECT_EQ(Spec("").range(1, 16).number_problem(40), "a number in [1, 16]");
+  EXPECT_EQ(Spec("").positive().number_problem(0), "a number > 0");
+  EXPECT_EQ(Spec("").non_negative().number_problem(0), "");
+  EXPECT_EQ(Spec("").min(1.0, true).max(2.0).number_problem(1.0), "a number in (1, 2]");
+}
+
+struct Inner {
+  int n = 3;
+  template <class V>
+  void visit(V& v) {
+    v("n", n, Spec("count").range(1, 5));
+  }
+  void check(Issues&, const std::string&) const {}
+};
+
+struct Outer {
+  double scale = 1.5;
+  Inner inner;
+  template <class V>
+  void visit(V& v) {
+    v("scale", scale, Spec("scale").min(1.0, true));
+    v.section("inner", inner, "nested");
+  }
+  void check(Issues& issues, const std::string& prefix) const {
+    if (scale > 10 * inner.n) issues.add(key_path(prefix, "scale"), "", "at most 10 * inner.n");
+  }
+};
+
+TEST(Validate, AppliesSpecsOfNestedSectionsAndCrossFieldChecks) {
+  Outer good;
+  Issues none;
+  validate(good, none, "top");
+  EXPECT_TRUE(none.empty());
+
+  Outer bad;
+  bad.scale = 100.0;
+  bad.inner.n = 9;
+  Issues issues;
+  validate(bad, issues, "top");
+  ASSERT_EQ(issues.size(), 2u);
+  EXPECT_EQ(issues.items()[0].key, "top.inner.n");
+  EXPECT_EQ(issues.items()[1].key, "top.scale");
+}
+
+TEST(Se3, RowMajorRoundTripAndReflectionRejected) {
+  const SE3 T = se3_from_translation_quaternion({1, 2, 3}, Eigen::Quaterniond(0.9, 0.1, -0.3, 0.2));
+  const SE3 back = se3_from_row_major(se3_to_row_major(T));
+  EXPECT_LT((back.matrix() - T.matrix()).norm(), 1e-12);
+  std::vector<double> reflection{-1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
+  EXPECT_THROW(se3_from_row_major(reflection), Error);
+  EXPECT_THROW(se3_from_row_major({1, 2, 3}), Error);
+}
+
+}  // namespace
+}  // namespace sp

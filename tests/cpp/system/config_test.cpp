@@ -1,0 +1,106 @@
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "support/fixture_datasets.h"
+#include "system/config.h"
+#include "system/dataset_check.h"
+
+namespace sp {
+namespace {
+
+using namespace sp::testing;
+namespace fs = std::filesystem;
+
+TEST(Config, EveryShippedConfigLoadsAndPrintsBackTheSame) {
+  std::size_t count = 0;
+  for (const auto& entry : fs::directory_iterator(source_dir() / "configs")) {
+    if (entry.path().extension() != ".yaml") continue;
+    SCOPED_TRACE(entry.path().string());
+    const SlamConfig config = load_config(entry.path());
+    TempDir dir;
+    const SlamConfig again = load_config(dir.write("printed.yaml", config_to_yaml(config)));
+    EXPECT_EQ(config_to_yaml(again), config_to_yaml(config));
+    ++count;
+  }
+  EXPECT_GE(count, 10u);
+}
+
+TEST(Config, ShippedCalibrationsHaveTheDocumentedValues) {
+  const SlamConfig bonn = load_config(source_dir() / "configs" / "bonn.yaml");
+  EXPECT_DOUBLE_EQ(bonn.camera.left.fx, 542.822841);
+  EXPECT_DOUBLE_EQ(bonn.camera.depth_factor, 5000.0);
+  const SlamConfig sim = load_config(source_dir() / "configs" / "sim_stereo.yaml");
+  EXPECT_EQ(sim.camera.width, 540);
+  EXPECT_DOUBLE_EQ(sim.camera.left.fx, 477.225);
+  EXPECT_DOUBLE_EQ(sim.camera.baseline, 0.07);
+  const SlamConfig euroc = load_config(source_dir() / "configs" / "euroc.yaml");
+  ASSERT_TRUE(euroc.camera.right.has_value());
+  EXPECT_FALSE(euroc.camera.rectified);
+  EXPECT_EQ(euroc.camera.right_from_left.size(), 16u);
+}
+
+const char* kFixtureRgbd = R"(camera:
+  type: rgbd
+  width: 64
+  height: 48
+  fx: 50
+  fy: 50
+  cx: 32
+  cy: 24
+)";
+
+TEST(DatasetCheck, SummarisesAFixtureAndRejectsAMismatchedSensor) {
+  TempDir dir;
+  write_tum_fixture(dir / "tum", 6);
+  write_stillpoint_fixture(dir / "stereo", 3);
+  const SlamConfig config = load_config(dir.write("c.yaml", kFixtureRgbd));
+  const DatasetSummary summary = check_dataset(config, dir / "tum", DatasetCheckOptions{});
+  EXPECT_EQ(summary.frames, 6u);
+  EXPECT_EQ(summary.frames_checked, 6u);
+  EXPECT_TRUE(summary.has_groundtruth);
+  const std::string text = format_summary(summary);
+  EXPECT_NE(text.find("frames:       6"), std::string::npos) << text;
+  EXPECT_NE(text.find("ground truth: yes"), std::string::npos) << text;
+  try {
+    check_dataset(config, dir / "stereo", DatasetCheckOptions{});
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("is a stereo dataset"), std::string::npos) << e.what();
+  }
+}
+
+TEST(DatasetCheck, WrongResolutionInConfigIsCaughtOnTheFirstFrame) {
+  TempDir dir;
+  write_tum_fixture(dir / "tum", 2);
+  SlamConfig config = load_config(dir.write("c.yaml", kFixtureRgbd));
+  config.camera.width = 640;
+  EXPECT_THROW(check_dataset(config, dir / "tum", DatasetCheckOptions{}), DatasetError);
+  config.dataset.on_bad_frame = BadFramePolicy::Skip;
+  const DatasetSummary summary = check_dataset(config, dir / "tum", DatasetCheckOptions{});
+  EXPECT_EQ(summary.frames_bad, 2u);
+  EXPECT_EQ(summary.frames_checked, 0u);
+}
+
+TEST(Config, DynamicSectionValidatesClassesAndModelPath) {
+  TempDir dir;
+  const auto file = dir.write("d.yaml", std::string(kFixtureRgbd) + R"(dynamic:
+  enabled: true
+  model: missing.onnx
+  classes: [person, chiar]
+  input_width: 500
+)");
+  try {
+    load_config(file);
+    FAIL();
+  } catch (const ConfigError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("dynamic.classes[1] = 'chiar': expected a COCO class name (did you mean 'chair'?)"),
+              std::string::npos)
+        << message;
+    EXPECT_NE(message.find("dynamic.model"), std::string::npos) << message;
+    EXPECT_NE(message.find("dynamic.input_width = '500': expected a multiple of 32"), std::string::npos) << message;
+  }
+}
+
+}  // namespace
+}  // namespace sp

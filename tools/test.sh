@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Runs every test: setup (tools/setup.sh), ruff, the C++ suites (ctest) and the Python suites
+# (pytest). Fails if either runner runs no test.
+set -euo pipefail
+
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+BUILD_DIR="${STILLPOINT_BUILD_DIR:-$ROOT/build}"
+"$ROOT/tools/setup.sh"
+
+echo "[test] ruff"
+"$ROOT/.venv/bin/ruff" check "$ROOT/tools" "$ROOT/tests/python"
+
+echo "[test] ctest"
+(cd "$BUILD_DIR" && ctest --output-on-failure --no-tests=error -j "$(nproc)")
+
+echo "[test] pytest"
+# pytest exits 5 when it collects no test, so an empty suite fails here too.
+(cd "$ROOT" && "$ROOT/.venv/bin/python" -m pytest "$@")
