@@ -7,11 +7,11 @@ import sys
 from collections.abc import Sequence
 
 from stillpoint import __version__
-from stillpoint.cli import doctor, run
+from stillpoint.cli import doctor, eval, run
 from stillpoint.errors import StillpointError
 
 EXIT_FAILURE = 1
-SUBCOMMANDS = (doctor, run)
+SUBCOMMANDS = (doctor, run, eval)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,162 @@
+"""`stillpoint eval GT EST`: APE/RPE tables, metrics.json and plots."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from stillpoint.core.evaluation import STATISTICS, EvalOptions, Evaluation, evaluate
+from stillpoint.core.tables import format_table
+from stillpoint.io.atomic import atomic_directory
+from stillpoint.io.datasets import frame_timestamps
+from stillpoint.io.trajectory_files import FORMATS, read_trajectory
+
+METRICS_FORMAT = "stillpoint-metrics"
+METRICS_VERSION = 1
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "eval", help="score an estimated trajectory against ground truth (APE, RPE, coverage)",
+        description="Associates by timestamp, aligns (SE(3) Umeyama by default) and reports APE and RPE "
+        "(translation, rotation, full) with max/mean/median/min/rmse/sse/std, the same numbers as "
+        "evo_ape/evo_rpe with the same options, plus coverage of the reference timeline.",
+    )
+    parser.add_argument("groundtruth", type=Path, help="reference trajectory (TUM, KITTI or EuRoC csv)")
+    parser.add_argument("estimate", type=Path, help="estimated trajectory (TUM, KITTI or EuRoC csv)")
+    parser.add_argument("--out", type=Path, help="folder for metrics.json and the plots")
+    parser.add_argument("--ref-format", choices=FORMATS, default="auto")
+    parser.add_argument("--est-format", choices=FORMATS, default="auto")
+    parser.add_argument("--max-diff", type=float, default=0.02, help="association tolerance [s] (0.02)")
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--scale", action="store_true", help="Sim(3) alignment (monocular)")
+    group.add_argument("--align-origin", action="store_true", help="align the first poses only")
+    group.add_argument("--no-align", action="store_true", help="no alignment")
+    parser.add_argument("--n-to-align", type=int, default=-1, help="poses used for the alignment (-1: all)")
+    parser.add_argument("--delta-frames", type=int, default=1, help="RPE delta in frames (1)")
+    parser.add_argument("--delta-seconds", type=float, default=1.0, help="RPE delta in seconds (1.0)")
+    parser.add_argument("--frames", type=Path,
+                        help="dataset folder or frame list whose timestamps define coverage (default: the GT's)")
+    parser.add_argument("--name", help="sequence name recorded in metrics.json (default: the estimate's folder)")
+    parser.add_argument("--label", default="estimate", help="method/configuration label in metrics.json")
+    parser.add_argument("--no-plots", action="store_true", help="write metrics.json only")
+    parser.add_argument("--allow-duplicate-stamps", action="store_true",
+                        help="keep poses that repeat a timestamp (evo's behaviour) instead of failing")
+    parser.set_defaults(handler=lambda args, extra: main(EvalRequest.from_args(args)))
+
+
+@dataclass
+class EvalRequest:
+    groundtruth: Path
+    estimate: Path
+    out: Path | None = None
+    options: EvalOptions | None = None
+    ref_format: str = "auto"
+    est_format: str = "auto"
+    frames: Path | None = None
+    name: str | None = None
+    label: str = "estimate"
+    plots: bool = True
+    allow_duplicates: bool = False
+
+    @classmethod
+    def from_args(cls, args: argparse.Namespace) -> EvalRequest:
+        align = "sim3" if args.scale else "origin" if args.align_origin else "none" if args.no_align else "se3"
+        options = EvalOptions(max_diff=args.max_diff, align=align, n_to_align=args.n_to_align,
+                              delta_frames=args.delta_frames, delta_seconds=args.delta_seconds)
+        return cls(args.groundtruth, args.estimate, args.out, options, args.ref_format, args.est_format,
+                   args.frames, args.name, args.label, not args.no_plots, args.allow_duplicate_stamps)
+
+
+def metrics_table(evaluation: Evaluation, style: str = "text") -> str:
+    rows = [
+        [name, metric.unit or "-", *(metric.stats[stat] for stat in STATISTICS)]
+        for name, metric in evaluation.metrics.items()
+    ]
+    return format_table(["metric", "unit", *STATISTICS], rows, style)
+
+
+def summary_lines(evaluation: Evaluation) -> list[str]:
+    lines = [
+        f"poses: {evaluation.matched_poses} associated "
+        f"(estimate {evaluation.estimate_poses}, reference {evaluation.reference_poses}); "
+        f"alignment {evaluation.alignment['method']}, scale {evaluation.alignment['scale']:.6f}"
+    ]
+    cover = evaluation.coverage
+    if cover is not None:
+        lines.append(
+            f"coverage: {cover.fraction:.1%} of {cover.reference_frames} reference frames; "
+            f"{len(cover.gaps)} gap(s), longest {cover.longest_gap:.2f} s"
+        )
+    return lines
+
+
+def write_plots(evaluation: Evaluation, folder: Path) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from stillpoint.plots import plot_colored_trajectory, plot_error_over_time, plot_trajectories
+
+    ref, est = evaluation.reference.positions_xyz, evaluation.estimate.positions_xyz
+    written = []
+    figure, axes = plt.subplots(1, 2, figsize=(11, 5))
+    plot_trajectories(axes[0], ref, est, "xy")
+    axes[0].set_title("top view")
+    plot_trajectories(axes[1], ref, est, "xz")
+    axes[1].set_title("side view")
+    figure.tight_layout()
+    figure.savefig(folder / "trajectory.png", dpi=110)
+    written.append("trajectory.png")
+    ape = evaluation.metrics["ape_trans"]
+    figure, ax = plt.subplots(figsize=(6.5, 5))
+    plot_colored_trajectory(ax, est, ape.errors, "xy", ape.unit, reference_xyz=ref)
+    ax.set_title("estimate coloured by APE (top view)")
+    figure.tight_layout()
+    figure.savefig(folder / "trajectory_ape.png", dpi=110)
+    written.append("trajectory_ape.png")
+    for name, metric, title in (("ape_over_time.png", ape, "APE (translation)"),
+                                ("rpe_over_time.png", evaluation.metrics[f"rpe_trans_{evaluation.options.delta_frames}f"],
+                                 "RPE (translation)")):
+        figure, ax = plt.subplots(figsize=(8, 3.5))
+        plot_error_over_time(ax, metric, title)
+        figure.tight_layout()
+        figure.savefig(folder / name, dpi=110)
+        written.append(name)
+    plt.close("all")
+    return written
+
+
+def run_evaluation(request: EvalRequest) -> tuple[Evaluation, dict]:
+    reference = read_trajectory(request.groundtruth, request.ref_format, request.allow_duplicates)
+    estimate = read_trajectory(request.estimate, request.est_format, request.allow_duplicates)
+    frames: np.ndarray | None = frame_timestamps(request.frames) if request.frames else None
+    evaluation = evaluate(reference, estimate, request.options, frames)
+    record = {
+        "format": METRICS_FORMAT,
+        "version": METRICS_VERSION,
+        "sequence": request.name or request.estimate.resolve().parent.name,
+        "label": request.label,
+        "groundtruth": str(request.groundtruth),
+        "estimate": str(request.estimate),
+        **evaluation.to_json(),
+    }
+    return evaluation, record
+
+
+def main(request: EvalRequest) -> int:
+    evaluation, record = run_evaluation(request)
+    print(metrics_table(evaluation), end="")
+    for line in summary_lines(evaluation):
+        print(line)
+    if request.out:
+        with atomic_directory(request.out) as folder:
+            record["plots"] = write_plots(evaluation, folder) if request.plots else []
+            (folder / "metrics.json").write_text(json.dumps(record, indent=2) + "\n")
+        print(f"wrote {request.out / 'metrics.json'}" + (" and plots" if request.plots else ""))
+    return 0
