@@ -23,8 +23,10 @@ def circle_trajectory(n: int = 120, rate: float = RATE, start: float = 100.0) ->
     t = start + np.arange(n) / rate
     angle = t - start
     xyz = np.stack([np.cos(angle), np.sin(angle), 0.1 * angle], axis=1)
-    poses = [lie_algebra.se3(lie_algebra.so3_exp(np.array([0.0, 0.0, a]) + 0.05 * np.sin(3 * a)), p)
-             for a, p in zip(angle, xyz)]
+    poses = [
+        lie_algebra.se3(lie_algebra.so3_exp(np.array([0.0, 0.0, a]) + 0.05 * np.sin(3 * a)), p)
+        for a, p in zip(angle, xyz)
+    ]
     return PoseTrajectory3D(poses_se3=poses, timestamps=t)
 
 
@@ -37,7 +39,9 @@ def write_tum(path: Path, trajectory: PoseTrajectory3D) -> Path:
 
 
 def moved(trajectory: PoseTrajectory3D, transform: np.ndarray, scale: float = 1.0) -> PoseTrajectory3D:
-    copy = PoseTrajectory3D(poses_se3=[p.copy() for p in trajectory.poses_se3], timestamps=trajectory.timestamps.copy())
+    copy = PoseTrajectory3D(
+        poses_se3=[p.copy() for p in trajectory.poses_se3], timestamps=trajectory.timestamps.copy()
+    )
     copy.scale(scale)
     copy.transform(transform)
     return copy
@@ -77,13 +81,17 @@ def test_known_translation_offset_gives_exact_ape_without_alignment():
 def test_rpe_over_seconds_equals_evo_over_the_same_frames():
     gt = circle_trajectory(121)  # 12 whole seconds: the last 1 s pair ends on the last pose
     rng = np.random.default_rng(1)
-    noisy = [p @ lie_algebra.se3(lie_algebra.so3_exp(rng.normal(0, 0.01, 3)), rng.normal(0, 0.01, 3))
-             for p in gt.poses_se3]
+    noisy = [
+        p @ lie_algebra.se3(lie_algebra.so3_exp(rng.normal(0, 0.01, 3)), rng.normal(0, 0.01, 3))
+        for p in gt.poses_se3
+    ]
     est = PoseTrajectory3D(poses_se3=noisy, timestamps=gt.timestamps)
     ours = evaluate(gt, est, EvalOptions(align="none", delta_seconds=1.0))
-    for relation, pose_relation in (("trans", metrics.PoseRelation.translation_part),
-                                    ("rot", metrics.PoseRelation.rotation_angle_deg),
-                                    ("full", metrics.PoseRelation.full_transformation)):
+    for relation, pose_relation in (
+        ("trans", metrics.PoseRelation.translation_part),
+        ("rot", metrics.PoseRelation.rotation_angle_deg),
+        ("full", metrics.PoseRelation.full_transformation),
+    ):
         evo = metrics.RPE(pose_relation, delta=int(RATE), delta_unit=metrics.Unit.frames)
         evo.process_data((gt, est))
         for stat, value in evo.get_all_statistics().items():
@@ -144,7 +152,7 @@ def test_kitti_and_euroc_formats(tmp_path):
     euroc = tmp_path / "e.csv"
     lines = ["#timestamp, p_x, p_y, p_z, q_w, q_x, q_y, q_z"]
     for t, p, q in zip(gt.timestamps, gt.positions_xyz, gt.orientations_quat_wxyz):
-        lines.append(",".join([str(int(round(t * 1e9))), *(f"{v:.12f}" for v in (*p, *q))]))
+        lines.append(",".join([str(round(t * 1e9)), *(f"{v:.12f}" for v in (*p, *q))]))
     euroc.write_text("\n".join(lines) + "\n")
     k = read_trajectory(kitti)
     e = read_trajectory(euroc)
@@ -159,13 +167,23 @@ def test_cli_writes_metrics_and_plots_atomically(tmp_path, capsys):
     gt = write_tum(tmp_path / "gt.txt", circle_trajectory())
     est = write_tum(tmp_path / "est.txt", moved(circle_trajectory(), TRANSFORM))
     out = tmp_path / "result"
-    assert main.main(["eval", str(gt), str(est), "--out", str(out), "--name", "circle", "--label", "ours"]) == 0
+    assert (
+        main.main(["eval", str(gt), str(est), "--out", str(out), "--name", "circle", "--label", "ours"]) == 0
+    )
     printed = capsys.readouterr().out
     assert "ape_trans" in printed and "coverage: 100.0%" in printed
     record = json.loads((out / "metrics.json").read_text())
     assert record["sequence"] == "circle" and record["label"] == "ours"
     assert record["metrics"]["ape_trans"]["unit"] == "m"
-    assert set(record["metrics"]["ape_trans"]["stats"]) == {"rmse", "mean", "median", "std", "min", "max", "sse"}
+    assert set(record["metrics"]["ape_trans"]["stats"]) == {
+        "rmse",
+        "mean",
+        "median",
+        "std",
+        "min",
+        "max",
+        "sse",
+    }
     for name in ("trajectory.png", "trajectory_ape.png", "ape_over_time.png", "rpe_over_time.png"):
         assert (out / name).stat().st_size > 1000
     assert [p.name for p in tmp_path.iterdir() if "partial" in p.name] == []
@@ -185,10 +203,14 @@ def test_cli_failure_leaves_nothing_behind(tmp_path, capsys):
 def test_frames_list_defines_coverage(tmp_path):
     gt_traj = circle_trajectory(100)
     gt = write_tum(tmp_path / "gt.txt", gt_traj)
-    est = write_tum(tmp_path / "est.txt", PoseTrajectory3D(poses_se3=gt_traj.poses_se3[:50],
-                                                            timestamps=gt_traj.timestamps[:50]))
+    est = write_tum(
+        tmp_path / "est.txt",
+        PoseTrajectory3D(poses_se3=gt_traj.poses_se3[:50], timestamps=gt_traj.timestamps[:50]),
+    )
     frames = tmp_path / "rgb.txt"
-    frames.write_text("# t file\n" + "".join(f"{t:.6f} rgb/{i}.png\n" for i, t in enumerate(gt_traj.timestamps[:60])))
+    frames.write_text(
+        "# t file\n" + "".join(f"{t:.6f} rgb/{i}.png\n" for i, t in enumerate(gt_traj.timestamps[:60]))
+    )
     evaluation, record = run_evaluation(EvalRequest(gt, est, frames=frames))
     assert evaluation.coverage.reference_frames == 60
     assert record["coverage"]["fraction"] == pytest.approx(50 / 60)

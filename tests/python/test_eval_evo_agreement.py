@@ -20,9 +20,20 @@ ALIGN_FLAGS = {"se3": ["-a"], "sim3": ["-as"], "origin": ["--align_origin"], "no
 
 def evo_stats(tool: str, ref: Path, est: Path, relation: str, align: str, n_to_align: int, tmp: Path) -> dict:
     out = tmp / f"{tool}_{relation}_{align}_{n_to_align}.zip"
-    command = [str(EVO_BIN / tool), "tum", str(ref), str(est), "--t_max_diff", "0.02",
-               "--pose_relation", RELATIONS[relation], *ALIGN_FLAGS[align], "--save_results", str(out),
-               "--no_warnings"]
+    command = [
+        str(EVO_BIN / tool),
+        "tum",
+        str(ref),
+        str(est),
+        "--t_max_diff",
+        "0.02",
+        "--pose_relation",
+        RELATIONS[relation],
+        *ALIGN_FLAGS[align],
+        "--save_results",
+        str(out),
+        "--no_warnings",
+    ]
     if n_to_align != -1:
         command += ["--n_to_align", str(n_to_align)]
     if tool == "evo_rpe":

@@ -46,8 +46,16 @@ def test_dry_run_on_generated_fixture_and_frame_window(binary, tmp_path: Path):
     config = tmp_path / "c.yaml"
     config.write_text(FIXTURE_CONFIG)
     result = run_binary(
-        binary, "--config", str(config), "--dataset", str(dataset), "--dry-run",
-        "--start-frame", "2", "--max-frames", "3",
+        binary,
+        "--config",
+        str(config),
+        "--dataset",
+        str(dataset),
+        "--dry-run",
+        "--start-frame",
+        "2",
+        "--max-frames",
+        "3",
     )
     assert result.returncode == 0, result.stderr
     fields = summary_fields(result.stdout)

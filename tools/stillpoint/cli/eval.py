@@ -21,7 +21,8 @@ METRICS_VERSION = 1
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
-        "eval", help="score an estimated trajectory against ground truth (APE, RPE, coverage)",
+        "eval",
+        help="score an estimated trajectory against ground truth (APE, RPE, coverage)",
         description="Associates by timestamp, aligns (SE(3) Umeyama by default) and reports APE and RPE "
         "(translation, rotation, full) with max/mean/median/min/rmse/sse/std, the same numbers as "
         "evo_ape/evo_rpe with the same options, plus coverage of the reference timeline.",
@@ -39,13 +40,21 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--n-to-align", type=int, default=-1, help="poses used for the alignment (-1: all)")
     parser.add_argument("--delta-frames", type=int, default=1, help="RPE delta in frames (1)")
     parser.add_argument("--delta-seconds", type=float, default=1.0, help="RPE delta in seconds (1.0)")
-    parser.add_argument("--frames", type=Path,
-                        help="dataset folder or frame list whose timestamps define coverage (default: the GT's)")
-    parser.add_argument("--name", help="sequence name recorded in metrics.json (default: the estimate's folder)")
+    parser.add_argument(
+        "--frames",
+        type=Path,
+        help="dataset folder or frame list whose timestamps define coverage (default: the GT's)",
+    )
+    parser.add_argument(
+        "--name", help="sequence name recorded in metrics.json (default: the estimate's folder)"
+    )
     parser.add_argument("--label", default="estimate", help="method/configuration label in metrics.json")
     parser.add_argument("--no-plots", action="store_true", help="write metrics.json only")
-    parser.add_argument("--allow-duplicate-stamps", action="store_true",
-                        help="keep poses that repeat a timestamp (evo's behaviour) instead of failing")
+    parser.add_argument(
+        "--allow-duplicate-stamps",
+        action="store_true",
+        help="keep poses that repeat a timestamp (evo's behaviour) instead of failing",
+    )
     parser.set_defaults(handler=lambda args, extra: main(EvalRequest.from_args(args)))
 
 
@@ -65,11 +74,29 @@ class EvalRequest:
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> EvalRequest:
-        align = "sim3" if args.scale else "origin" if args.align_origin else "none" if args.no_align else "se3"
-        options = EvalOptions(max_diff=args.max_diff, align=align, n_to_align=args.n_to_align,
-                              delta_frames=args.delta_frames, delta_seconds=args.delta_seconds)
-        return cls(args.groundtruth, args.estimate, args.out, options, args.ref_format, args.est_format,
-                   args.frames, args.name, args.label, not args.no_plots, args.allow_duplicate_stamps)
+        align = (
+            "sim3" if args.scale else "origin" if args.align_origin else "none" if args.no_align else "se3"
+        )
+        options = EvalOptions(
+            max_diff=args.max_diff,
+            align=align,
+            n_to_align=args.n_to_align,
+            delta_frames=args.delta_frames,
+            delta_seconds=args.delta_seconds,
+        )
+        return cls(
+            args.groundtruth,
+            args.estimate,
+            args.out,
+            options,
+            args.ref_format,
+            args.est_format,
+            args.frames,
+            args.name,
+            args.label,
+            not args.no_plots,
+            args.allow_duplicate_stamps,
+        )
 
 
 def metrics_table(evaluation: Evaluation, style: str = "text") -> str:
@@ -120,9 +147,14 @@ def write_plots(evaluation: Evaluation, folder: Path) -> list[str]:
     figure.tight_layout()
     figure.savefig(folder / "trajectory_ape.png", dpi=110)
     written.append("trajectory_ape.png")
-    for name, metric, title in (("ape_over_time.png", ape, "APE (translation)"),
-                                ("rpe_over_time.png", evaluation.metrics[f"rpe_trans_{evaluation.options.delta_frames}f"],
-                                 "RPE (translation)")):
+    for name, metric, title in (
+        ("ape_over_time.png", ape, "APE (translation)"),
+        (
+            "rpe_over_time.png",
+            evaluation.metrics[f"rpe_trans_{evaluation.options.delta_frames}f"],
+            "RPE (translation)",
+        ),
+    ):
         figure, ax = plt.subplots(figsize=(8, 3.5))
         plot_error_over_time(ax, metric, title)
         figure.tight_layout()

@@ -191,7 +191,10 @@ def rpe_frames(reference: PosePath3D, estimate: PosePath3D, relation: str, delta
     metric = metrics.RPE(pose_relation, delta=delta, delta_unit=metrics.Unit.frames, all_pairs=False)
     metric.process_data((reference, estimate))
     return Metric(
-        f"rpe_{relation}_{delta}f", unit, metric.get_all_statistics(), metric.error,
+        f"rpe_{relation}_{delta}f",
+        unit,
+        metric.get_all_statistics(),
+        metric.error,
         _seconds(estimate, metric.delta_ids),
     )
 
@@ -232,15 +235,17 @@ def rpe_seconds(reference: PosePath3D, estimate: PosePath3D, relation: str, delt
     if not pairs:
         return None
     errors_se3 = [
-        metrics.RPE.rpe_base(reference.poses_se3[i], reference.poses_se3[j], estimate.poses_se3[i],
-                             estimate.poses_se3[j])
+        metrics.RPE.rpe_base(
+            reference.poses_se3[i], reference.poses_se3[j], estimate.poses_se3[i], estimate.poses_se3[j]
+        )
         for i, j in pairs
     ]
     errors = relation_error(relation, errors_se3)
     label = f"{delta:g}s"
     _, unit = RELATIONS[relation]
-    return Metric(f"rpe_{relation}_{label}", unit, statistics(errors), errors,
-                  _seconds(estimate, [j for _, j in pairs]))
+    return Metric(
+        f"rpe_{relation}_{label}", unit, statistics(errors), errors, _seconds(estimate, [j for _, j in pairs])
+    )
 
 
 def nearest_distance(stamps: np.ndarray, queries: np.ndarray) -> np.ndarray:

@@ -35,15 +35,19 @@ def frame_timestamps(path: Path) -> np.ndarray:
     path = Path(path)
     if path.is_dir():
         for candidate, kind in (
-            (path / "dataset.yaml", "stillpoint"), (path / "rgb.txt", "list"),
-            (path / "mav0" / "cam0" / "data.csv", "csv"), (path / "times.txt", "list"),
+            (path / "dataset.yaml", "stillpoint"),
+            (path / "rgb.txt", "list"),
+            (path / "mav0" / "cam0" / "data.csv", "csv"),
+            (path / "times.txt", "list"),
         ):
             if candidate.is_file():
                 if kind == "stillpoint":
                     manifest = yaml.safe_load(candidate.read_text()) or {}
                     return frame_timestamps(path / manifest.get("frames", "frames.txt"))
                 return frame_timestamps(candidate)
-        raise StillpointError(f"{path}: no frame list found (rgb.txt, mav0/cam0/data.csv, times.txt, dataset.yaml)")
+        raise StillpointError(
+            f"{path}: no frame list found (rgb.txt, mav0/cam0/data.csv, times.txt, dataset.yaml)"
+        )
     if not path.is_file():
         raise StillpointError(f"{path}: no such file")
     if path.suffix == ".csv":
@@ -58,7 +62,10 @@ def find_groundtruth(dataset: Path) -> Path | None:
     if manifest.is_file():
         listed = (yaml.safe_load(manifest.read_text()) or {}).get("groundtruth")
         return dataset / listed if listed and (dataset / listed).is_file() else None
-    for candidate in (dataset / "groundtruth.txt", dataset / "mav0" / "state_groundtruth_estimate0" / "data.csv"):
+    for candidate in (
+        dataset / "groundtruth.txt",
+        dataset / "mav0" / "state_groundtruth_estimate0" / "data.csv",
+    ):
         if candidate.is_file():
             return candidate
     return None

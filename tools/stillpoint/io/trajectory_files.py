@@ -72,8 +72,8 @@ def _check_increasing(path: Path, numbers: list[int], stamps: np.ndarray, allow_
         i = int(bad[0]) + 1
         if steps[bad[0]] == 0:
             raise TrajectoryFileError(
-                f"{path}:{numbers[i]}: timestamp {float(stamps[i])!r} repeats the one on line {numbers[i - 1]} "
-                "with another pose (pass --allow-duplicate-stamps to keep both, as evo does; the official "
+                f"{path}:{numbers[i]}: timestamp {float(stamps[i])!r} repeats the one on line "
+                f"{numbers[i - 1]} with another pose (pass --allow-duplicate-stamps to keep both, as evo does; the official "
                 "TUM fr2/desk ground truth has one such pair)"
             )
         raise TrajectoryFileError(
@@ -103,7 +103,9 @@ def read_euroc(path: Path, allow_duplicates: bool = False) -> PoseTrajectory3D:
     parsed = []
     for number, fields in rows:
         if len(fields) < 8:
-            raise TrajectoryFileError(f"{path}:{number}: expected at least 8 comma-separated values, got {len(fields)}")
+            raise TrajectoryFileError(
+                f"{path}:{number}: expected at least 8 comma-separated values, got {len(fields)}"
+            )
         parsed.append(_numbers(path, number, fields[:8], 8, "t_ns, p_xyz, q_wxyz"))
     mat = np.array(parsed)
     for (number, _), row in zip(rows, mat):
@@ -140,14 +142,17 @@ def detect_format(path: Path) -> str:
     if len(fields) == 8:
         return "tum"
     raise TrajectoryFileError(
-        f"{path}:{number}: cannot tell the format: {len(fields)} fields (TUM has 8, KITTI 12, EuRoC csv uses commas)"
+        f"{path}:{number}: cannot tell the format: {len(fields)} fields "
+        "(TUM has 8, KITTI 12, EuRoC csv uses commas)"
     )
 
 
 def read_trajectory(path: Path, file_format: str = "auto", allow_duplicates: bool = False) -> PosePath3D:
     path = Path(path)
     if file_format not in FORMATS:
-        raise StillpointError(f"unknown trajectory format '{file_format}'; expected one of {', '.join(FORMATS)}")
+        raise StillpointError(
+            f"unknown trajectory format '{file_format}'; expected one of {', '.join(FORMATS)}"
+        )
     chosen = detect_format(path) if file_format == "auto" else file_format
     reader = {"tum": read_tum, "kitti": read_kitti, "euroc": read_euroc}[chosen]
     return reader(path, allow_duplicates)
