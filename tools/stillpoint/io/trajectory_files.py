@@ -73,8 +73,8 @@ def _check_increasing(path: Path, numbers: list[int], stamps: np.ndarray, allow_
         if steps[bad[0]] == 0:
             raise TrajectoryFileError(
                 f"{path}:{numbers[i]}: timestamp {float(stamps[i])!r} repeats the one on line "
-                f"{numbers[i - 1]} with another pose (pass --allow-duplicate-stamps to keep both, as evo does; the official "
-                "TUM fr2/desk ground truth has one such pair)"
+                f"{numbers[i - 1]} with another pose (pass --allow-duplicate-stamps to keep both, "
+                "as evo does; the official TUM fr2/desk ground truth has one such pair)"
             )
         raise TrajectoryFileError(
             f"{path}:{numbers[i]}: timestamp {float(stamps[i])!r} is earlier than the one on line "
