@@ -31,6 +31,7 @@ struct Arguments {
   bool dry_run = false;
   bool print_config = false;
   std::string log_level = "info";
+  std::vector<std::string> overrides;
 };
 
 void add_options(CLI::App& app, Arguments& args) {
@@ -39,6 +40,8 @@ void add_options(CLI::App& app, Arguments& args) {
   app.add_option("--out", args.out, "output folder for trajectories and the run record");
   app.add_option("--association", args.association,
                  "TUM: an association file 't rgb t depth' to use instead of matching by time");
+  app.add_option("--set", args.overrides,
+                 "override a config value, KEY=VALUE (e.g. --set dynamic.enabled=true); repeatable");
   app.add_flag("--sequential", args.sequential, "run every stage on one thread in a fixed order");
   app.add_option("--max-frames", args.max_frames, "process at most N frames")->check(CLI::PositiveNumber);
   app.add_option("--start-frame", args.start_frame, "skip the first N frames");
@@ -52,7 +55,7 @@ void add_options(CLI::App& app, Arguments& args) {
 
 int run(const Arguments& args) {
   spdlog::set_level(spdlog::level::from_str(args.log_level));
-  const sp::SlamConfig config = sp::load_config(args.config);
+  const sp::SlamConfig config = sp::load_config(args.config, args.overrides);
   if (args.print_config) std::cout << sp::config_to_yaml(config);
   if (args.dataset.empty()) {
     if (args.print_config) return 0;

@@ -11,6 +11,7 @@ struct Issue {
   std::string expected;  // what would have been accepted
   int line = 0;          // 1-based line in the source file, 0 when unknown
   bool literal = false;  // `expected` is a complete message ("unknown key ...") rather than a value
+  std::string origin;    // where the value came from when not the file, e.g. "--set"
 };
 
 class Issues {
@@ -19,6 +20,8 @@ class Issues {
   void add(std::string key, std::string value, std::string expected, int line = 0);
   // "<key>: <message>" for problems that are not about a value (missing or unknown keys).
   void add_message(std::string key, std::string message, int line = 0);
+  // Marks issues about `key` (or keys below it) as coming from `origin` instead of a file line.
+  void set_origin(const std::string& key, const std::string& origin);
   bool empty() const { return items_.empty(); }
   std::size_t size() const { return items_.size(); }
   const std::vector<Issue>& items() const { return items_; }

@@ -167,6 +167,42 @@ std::string YamlOptionsWriter::format(const std::vector<std::string>& values) {
   return out + "]";
 }
 
+void apply_overrides(YAML::Node& root, const std::vector<std::string>& overrides) {
+  for (const std::string& override_text : overrides) {
+    const std::size_t equals = override_text.find('=');
+    if (equals == std::string::npos || equals == 0) {
+      throw ConfigError("--set '" + override_text + "': expected KEY=VALUE, e.g. dynamic.enabled=true");
+    }
+    const std::string key = override_text.substr(0, equals);
+    YAML::Node value;
+    try {
+      value = YAML::Load(override_text.substr(equals + 1));
+    } catch (const YAML::Exception& e) {
+      throw ConfigError("--set '" + override_text + "': the value is not valid YAML: " + e.msg);
+    }
+    std::vector<std::string> parts;
+    for (std::size_t start = 0; start <= key.size();) {
+      const std::size_t dot = std::min(key.find('.', start), key.size());
+      parts.push_back(key.substr(start, dot - start));
+      start = dot + 1;
+    }
+    if (!root.IsMap()) root = YAML::Node(YAML::NodeType::Map);
+    // yaml-cpp nodes are handles: walking with a copy and assigning through it edits the document.
+    std::vector<YAML::Node> chain{root};
+    for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+      YAML::Node next = chain.back()[parts[i]];
+      if (!next.IsDefined() || next.IsNull()) {
+        chain.back()[parts[i]] = YAML::Node(YAML::NodeType::Map);
+        next = chain.back()[parts[i]];
+      } else if (!next.IsMap()) {
+        throw ConfigError("--set '" + override_text + "': '" + parts[i] + "' is a value, not a section");
+      }
+      chain.push_back(next);
+    }
+    chain.back()[parts.back()] = value;
+  }
+}
+
 YAML::Node load_yaml_file(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path)) {
     throw ConfigError(path.string() + ": no such file (expected a YAML configuration file)");

@@ -173,11 +173,17 @@ class YamlOptionsWriter {
 // Reads a YAML file into a node; throws ConfigError naming the file (and line for syntax errors).
 YAML::Node load_yaml_file(const std::filesystem::path& path);
 
-// Reads a whole options struct from a YAML file. All problems are collected and thrown together
-// as one ConfigError that names the file.
+// Applies "section.key=value" overrides to a loaded document (the value is parsed as YAML, so
+// `dynamic.classes=[person, chair]` and `dynamic.enabled=true` work). Throws ConfigError for an
+// override without '=' or whose path runs through a value that is not a section.
+void apply_overrides(YAML::Node& root, const std::vector<std::string>& overrides);
+
+// Reads a whole options struct from a YAML file, with optional overrides (see apply_overrides).
+// All problems are collected and thrown together as one ConfigError that names the file.
 template <class Options>
-Options read_options_file(const std::filesystem::path& path) {
-  const YAML::Node root = load_yaml_file(path);
+Options read_options_file(const std::filesystem::path& path, const std::vector<std::string>& overrides = {}) {
+  YAML::Node root = load_yaml_file(path);
+  apply_overrides(root, overrides);
   Issues issues;
   Options options;
   if (!root.IsMap()) {
@@ -187,6 +193,9 @@ Options read_options_file(const std::filesystem::path& path) {
     options.visit(reader);
     reader.finish();
     options.check(issues, "");
+  }
+  for (const std::string& override_text : overrides) {
+    issues.set_origin(override_text.substr(0, override_text.find('=')), "--set " + override_text);
   }
   issues.throw_if_any(path.string());
   return options;

@@ -4,7 +4,9 @@
 
 namespace sp {
 
-SlamConfig load_config(const std::filesystem::path& path) { return read_options_file<SlamConfig>(path); }
+SlamConfig load_config(const std::filesystem::path& path, const std::vector<std::string>& overrides) {
+  return read_options_file<SlamConfig>(path, overrides);
+}
 
 std::string config_to_yaml(const SlamConfig& config) { return options_to_yaml(config); }
 

@@ -4,6 +4,7 @@
 // key is reported as unknown, like any other.
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "camera/camera_options.h"
 #include "dynamic/dynamic_options.h"
@@ -29,7 +30,8 @@ struct SlamConfig {
 };
 
 // Reads and validates a config file; throws ConfigError listing every problem with its line.
-SlamConfig load_config(const std::filesystem::path& path);
+// overrides: "section.key=value" strings applied before validation (`--set`).
+SlamConfig load_config(const std::filesystem::path& path, const std::vector<std::string>& overrides = {});
 // The resolved configuration as commented YAML (what --print-config shows).
 std::string config_to_yaml(const SlamConfig& config);
 

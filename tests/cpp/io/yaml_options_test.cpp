@@ -138,5 +138,25 @@ TEST(YamlOptionsWriter, PrintedConfigReadsBackToTheSameValues) {
   EXPECT_EQ(again.model.value, original.model.value);
 }
 
+TEST(YamlOptionsReader, OverridesSetValuesAndTheirProblemsNameTheOverride) {
+  TempDir dir;
+  const auto file = dir.write("run.yaml", kGood);
+  const Sample s = read_options_file<Sample>(file, {"camera.width=640", "names=[p, q, r]", "dataset.layout=tum"});
+  EXPECT_EQ(s.camera.width, 640);
+  EXPECT_EQ(s.names.size(), 3u);
+  EXPECT_EQ(s.dataset.layout, DatasetLayout::Tum);
+  try {
+    read_options_file<Sample>(file, {"camera.fx=abc", "extra.key=1"});
+    FAIL();
+  } catch (const ConfigError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("(--set camera.fx=abc) camera.fx = 'abc': expected a finite number"), std::string::npos)
+        << message;
+    EXPECT_NE(message.find("(--set extra.key=1) extra: unknown key"), std::string::npos) << message;
+  }
+  EXPECT_THROW(read_options_file<Sample>(file, {"camera.fx.deeper=1"}), ConfigError);
+  EXPECT_THROW(read_options_file<Sample>(file, {"no_equals_sign"}), ConfigError);
+}
+
 }  // namespace
 }  // namespace sp
