@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 from evo.core import lie_algebra, metrics, sync
+from evo.core.geometry import GeometryException
 from evo.core.trajectory import PosePath3D, PoseTrajectory3D
 
 from stillpoint.errors import StillpointError
@@ -161,7 +162,13 @@ def align(reference: PosePath3D, estimate: PosePath3D, options: EvalOptions) -> 
             raise StillpointError(
                 f"n_to_align is {options.n_to_align} but only {estimate.num_poses} poses are associated"
             )
-        rotation, translation, scale = estimate.align(reference, with_scale, False, n=options.n_to_align)
+        try:
+            rotation, translation, scale = estimate.align(reference, with_scale, False, n=options.n_to_align)
+        except GeometryException as error:
+            raise StillpointError(
+                f"Umeyama alignment is impossible ({error}): the associated positions lie on a line or a "
+                "point; use --align-origin or --no-align"
+            ) from None
         transform = lie_algebra.sim3(rotation, translation, scale)
     elif options.align == "origin":
         transform = estimate.align_origin(reference)

@@ -1,0 +1,137 @@
+"""`stillpoint bench` and `stillpoint compare`, proven with the stand-in estimator fixture."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+from fixtures import write_tum
+from stillpoint.cli import bench, compare
+from stillpoint.core.bench import load_matrix
+from stillpoint.core.compare import improvement, reduction
+from stillpoint.errors import StillpointError
+
+STAND_IN = Path(__file__).with_name("stand_in_estimator.py")
+
+
+def write_matrix(folder: Path, configurations: str, repeats: int = 3) -> Path:
+    write_tum(folder / "seq", frames=40)
+    (folder / "cam.yaml").write_text("camera: {}\n")
+    matrix = folder / "matrix.yaml"
+    matrix.write_text(
+        f"""name: harness
+repeats: {repeats}
+estimator: [{sys.executable}, {STAND_IN}]
+eval: {{max_diff: 0.02, align: se3}}
+sequences:
+  - name: fixture
+    dataset: seq
+    config: cam.yaml
+configurations:
+{configurations}
+"""
+    )
+    return matrix
+
+
+TWO_NOISES = """  - name: precise
+    set: {stand_in.noise: 0.002}
+  - name: noisy
+    set: {stand_in.noise: 0.05}
+"""
+
+
+def test_bench_runs_every_cell_reports_medians_and_resumes(tmp_path, capsys):
+    matrix = write_matrix(tmp_path, TWO_NOISES)
+    out = tmp_path / "result"
+    assert bench.main(matrix, out, jobs=2) == 0
+    report = json.loads((out / "report.json").read_text())
+    cells = {cell["configuration"]: cell for cell in report["cells"]}
+    assert cells["precise"]["ok"] == 3 and cells["noisy"]["ok"] == 3
+    precise = cells["precise"]["metrics"]["ape_trans"]["rmse"]
+    noisy = cells["noisy"]["metrics"]["ape_trans"]["rmse"]
+    assert precise["min"] <= precise["median"] <= precise["max"]
+    assert noisy["median"] > 5 * precise["median"]
+    # repeats differ (seeded by repeat index), so min < max
+    assert noisy["min"] < noisy["max"]
+    text = (out / "report.md").read_text()
+    assert "| fixture | precise | 3/3 |" in text
+    assert (out / "figures" / "ape_rmse.png").stat().st_size > 1000
+    calls = (out / "runs" / "fixture" / "precise" / "calls.log").read_text().split()
+    assert len(calls) == 3
+    # A second run redoes nothing.
+    assert bench.main(matrix, out, jobs=2) == 0
+    assert (out / "runs" / "fixture" / "precise" / "calls.log").read_text().split() == calls
+    # compare: the noisy configuration against the precise one as baseline
+    capsys.readouterr()
+    run_a = out / "runs" / "fixture" / "precise" / "00"
+    run_b = out / "runs" / "fixture" / "noisy" / "00"
+    assert compare.main([run_a, run_b], baseline=str(run_a), style="md") == 0
+    table = capsys.readouterr().out
+    assert "| fixture | ape_trans rmse | m |" in table
+    assert "| lookup |" in table and "| total |" in table
+
+
+def test_failed_and_lost_runs_are_reported_not_dropped(tmp_path, capsys):
+    matrix = write_matrix(
+        tmp_path,
+        """  - name: fails
+    set: {stand_in.fail: true}
+  - name: lost
+    set: {stand_in.lose_after: 1}
+  - name: fine
+""",
+        repeats=2,
+    )
+    out = tmp_path / "result"
+    assert bench.main(matrix, out, jobs=1) == 1
+    report = json.loads((out / "report.json").read_text())
+    cells = {cell["configuration"]: cell for cell in report["cells"]}
+    assert cells["fails"]["ok"] == 0
+    assert "estimator exited with 3" in cells["fails"]["failed"][0]["reason"]
+    assert cells["lost"]["ok"] == 0 and "evaluation failed" in cells["lost"]["failed"][0]["reason"]
+    assert cells["fine"]["ok"] == 2
+    text = (out / "report.md").read_text()
+    assert "## Failed or lost runs" in text and "fails / repeat 0" in text
+
+
+def test_lost_half_shows_in_coverage(tmp_path):
+    matrix = write_matrix(
+        tmp_path,
+        """  - name: half
+    set: {stand_in.lose_after: 20}
+""",
+        repeats=1,
+    )
+    out = tmp_path / "result"
+    assert bench.main(matrix, out) == 0
+    cell = json.loads((out / "report.json").read_text())["cells"][0]
+    assert cell["coverage"]["median"] == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize(
+    ("edit", "fragment"),
+    [
+        (lambda t: t.replace("repeats: 3", "repeats: 0"), "repeats: expected a whole number >= 1"),
+        (lambda t: t.replace("dataset: seq", "dataset: nowhere"), "sequences[0].dataset"),
+        (lambda t: t + "colour: blue\n", "unknown key 'colour'"),
+        (lambda t: t.replace("align: se3", "align: sideways"), "eval.align"),
+        (lambda t: t.replace("name: noisy", "name: precise"), "configuration name 'precise' is used twice"),
+    ],
+)
+def test_bad_matrix_files_list_their_problems(tmp_path, edit, fragment):
+    matrix = write_matrix(tmp_path, TWO_NOISES)
+    matrix.write_text(edit(matrix.read_text()))
+    with pytest.raises(StillpointError) as raised:
+        load_matrix(matrix)
+    assert fragment in str(raised.value)
+
+
+def test_reduction_and_improvement_conventions():
+    # The reference's fr3/walking_xyz: ORB-SLAM3 0.273 m, YOLO11-ORBSLAM3 0.0174 m.
+    assert reduction(0.273, 0.0174) == pytest.approx(93.626, abs=1e-3)
+    assert improvement(0.273, 0.0174) == pytest.approx(1468.97, abs=1e-2)
+    assert reduction(0.0, 1.0) is None and improvement(1.0, 0.0) is None

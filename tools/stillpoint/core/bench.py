@@ -1,0 +1,366 @@
+"""Benchmark matrices: sequences x configurations x repeats, run, evaluated and summarised.
+
+A run is one call of the estimator (stillpoint-slam by default) on one sequence with one
+configuration, into its own folder. Its state is recorded in status.json when it ends, so a
+benchmark that is interrupted and started again redoes only the runs that did not finish, and a
+failed or lost run is reported as such instead of dropping out of the medians silently.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from stillpoint.core.evaluation import ALIGNMENTS, STATISTICS, EvalOptions
+from stillpoint.errors import StillpointError
+from stillpoint.io.atomic import write_text_atomically
+
+DEFAULT_REPEATS = 5
+DEFAULT_TIMEOUT_S = 3600.0
+TRAJECTORY_FILE = "CameraTrajectory.txt"
+REPEAT_ENV = "STILLPOINT_REPEAT"  # tells the estimator which repeat it is (0-based)
+LOG_TAIL_CHARS = 2000
+
+
+@dataclass
+class Sequence:
+    name: str
+    dataset: Path
+    config: Path
+    groundtruth: Path | None
+    overrides: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Configuration:
+    name: str
+    overrides: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Matrix:
+    name: str
+    sequences: list[Sequence]
+    configurations: list[Configuration]
+    repeats: int = DEFAULT_REPEATS
+    estimator: list[str] | None = None  # None: the built stillpoint-slam
+    timeout_s: float = DEFAULT_TIMEOUT_S
+    eval_options: EvalOptions = field(default_factory=EvalOptions)
+    source: Path | None = None
+
+
+@dataclass
+class RunSpec:
+    sequence: Sequence
+    configuration: Configuration
+    repeat: int
+    folder: Path
+
+    @property
+    def key(self) -> str:
+        return f"{self.sequence.name}/{self.configuration.name}/{self.repeat}"
+
+
+# ---- matrix file --------------------------------------------------------------------------------
+
+MATRIX_KEYS = {"name", "repeats", "estimator", "timeout_s", "eval", "sequences", "configurations"}
+SEQUENCE_KEYS = {"name", "dataset", "config", "groundtruth", "set"}
+CONFIGURATION_KEYS = {"name", "set"}
+EVAL_KEYS = {"max_diff", "align", "n_to_align", "delta_frames", "delta_seconds"}
+
+
+def _overrides(value: Any, where: str, problems: list[str]) -> list[str]:
+    """`set:` as a mapping {key: value} -> ["key=value"]; YAML values keep their YAML spelling."""
+    if value is None:
+        return []
+    if not isinstance(value, dict):
+        problems.append(f"{where}.set: expected a mapping of config keys to values")
+        return []
+    return [f"{key}={_yaml_text(item)}" for key, item in value.items()]
+
+
+def _yaml_text(item: Any) -> str:
+    """A value in flow-style YAML on one line (`true`, `0.5`, `[person, chair]`)."""
+    text = yaml.safe_dump(item, default_flow_style=True, width=1_000_000).strip()
+    return text[: -len("...")].strip() if text.endswith("...") else text
+
+
+def _unknown(mapping: dict, allowed: set[str], where: str, problems: list[str]) -> None:
+    for key in mapping:
+        if key not in allowed:
+            problems.append(f"{where}: unknown key '{key}' (valid: {', '.join(sorted(allowed))})")
+
+
+def _path(base: Path, value: Any, where: str, problems: list[str], must_exist: bool = True) -> Path | None:
+    if not isinstance(value, str) or not value:
+        problems.append(f"{where}: expected a path")
+        return None
+    path = (base / value).resolve() if not Path(value).is_absolute() else Path(value)
+    if must_exist and not path.exists():
+        problems.append(f"{where}: {path} does not exist")
+    return path
+
+
+def load_matrix(path: Path) -> Matrix:
+    """Reads and checks a matrix file; every problem is reported in one StillpointError."""
+    path = Path(path)
+    if not path.is_file():
+        raise StillpointError(f"{path}: no such matrix file")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as error:
+        raise StillpointError(f"{path}: not valid YAML: {error}") from None
+    if not isinstance(data, dict):
+        raise StillpointError(f"{path}: expected a mapping with sequences and configurations")
+    base = path.parent.resolve()
+    problems: list[str] = []
+    _unknown(data, MATRIX_KEYS, "matrix", problems)
+    sequences = []
+    for index, entry in enumerate(data.get("sequences") or []):
+        where = f"sequences[{index}]"
+        if not isinstance(entry, dict) or "name" not in entry:
+            problems.append(f"{where}: expected a mapping with name, dataset, config")
+            continue
+        _unknown(entry, SEQUENCE_KEYS, where, problems)
+        dataset = _path(base, entry.get("dataset"), f"{where}.dataset", problems)
+        config = _path(base, entry.get("config"), f"{where}.config", problems)
+        gt = (
+            _path(base, entry["groundtruth"], f"{where}.groundtruth", problems)
+            if "groundtruth" in entry
+            else None
+        )
+        sequences.append(
+            Sequence(str(entry["name"]), dataset, config, gt, _overrides(entry.get("set"), where, problems))
+        )
+    configurations = []
+    for index, entry in enumerate(data.get("configurations") or [{"name": "default"}]):
+        where = f"configurations[{index}]"
+        if not isinstance(entry, dict) or "name" not in entry:
+            problems.append(f"{where}: expected a mapping with a name")
+            continue
+        _unknown(entry, CONFIGURATION_KEYS, where, problems)
+        configurations.append(
+            Configuration(str(entry["name"]), _overrides(entry.get("set"), where, problems))
+        )
+    if not sequences and not any(p.startswith("sequences") for p in problems):
+        problems.append("sequences: at least one sequence is needed")
+    for kind, items in (("sequence", sequences), ("configuration", configurations)):
+        names = [item.name for item in items]
+        for name in sorted({n for n in names if names.count(n) > 1}):
+            problems.append(f"{kind} name '{name}' is used twice")
+    repeats = data.get("repeats", DEFAULT_REPEATS)
+    if not isinstance(repeats, int) or repeats < 1:
+        problems.append(f"repeats: expected a whole number >= 1, got {repeats!r}")
+    estimator = data.get("estimator")
+    if estimator is not None:
+        if isinstance(estimator, str):
+            estimator = [estimator]
+        if not isinstance(estimator, list) or not all(isinstance(part, str) for part in estimator):
+            problems.append("estimator: expected a command (a string or a list of strings)")
+        else:
+            first = Path(estimator[0])
+            if not first.is_absolute() and (base / first).exists():
+                estimator = [str((base / first).resolve()), *estimator[1:]]
+    eval_data = data.get("eval") or {}
+    _unknown(eval_data, EVAL_KEYS, "eval", problems)
+    options = EvalOptions(**{k: v for k, v in eval_data.items() if k in EVAL_KEYS})
+    if options.align not in ALIGNMENTS:
+        problems.append(f"eval.align: expected one of {', '.join(ALIGNMENTS)}, got '{options.align}'")
+    if problems:
+        raise StillpointError(f"{path}: {len(problems)} problem(s):\n  " + "\n  ".join(problems))
+    return Matrix(
+        str(data.get("name") or path.stem),
+        sequences,
+        configurations,
+        repeats,
+        estimator,
+        float(data.get("timeout_s", DEFAULT_TIMEOUT_S)),
+        options,
+        path,
+    )
+
+
+# ---- running ------------------------------------------------------------------------------------
+
+
+def plan(matrix: Matrix, out: Path) -> list[RunSpec]:
+    return [
+        RunSpec(
+            sequence,
+            configuration,
+            repeat,
+            out / "runs" / sequence.name / configuration.name / f"{repeat:02d}",
+        )
+        for sequence in matrix.sequences
+        for configuration in matrix.configurations
+        for repeat in range(matrix.repeats)
+    ]
+
+
+def read_status(folder: Path) -> dict[str, Any] | None:
+    status = folder / "status.json"
+    if not status.is_file():
+        return None
+    try:
+        return json.loads(status.read_text())
+    except json.JSONDecodeError:
+        return None
+
+
+def is_finished(spec: RunSpec) -> bool:
+    status = read_status(spec.folder)
+    return bool(status and status.get("state") == "ok" and (spec.folder / "metrics.json").is_file())
+
+
+def estimator_command(matrix: Matrix, spec: RunSpec, binary: Path) -> list[str]:
+    command = list(matrix.estimator) if matrix.estimator else [str(binary)]
+    command += [
+        "--config",
+        str(spec.sequence.config),
+        "--dataset",
+        str(spec.sequence.dataset),
+        "--out",
+        str(spec.folder),
+        "--sequential",
+    ]
+    for override in [*spec.sequence.overrides, *spec.configuration.overrides]:
+        command += ["--set", override]
+    return command
+
+
+def _tail(text: str) -> str:
+    return text[-LOG_TAIL_CHARS:]
+
+
+def execute(
+    matrix: Matrix,
+    spec: RunSpec,
+    binary: Path,
+    evaluate_run: Callable[[RunSpec, EvalOptions], dict[str, Any]],
+) -> dict[str, Any]:
+    """Runs one estimator call and its evaluation; returns the status written to status.json."""
+    spec.folder.mkdir(parents=True, exist_ok=True)
+    for stale in ("status.json", "metrics.json", TRAJECTORY_FILE):
+        (spec.folder / stale).unlink(missing_ok=True)
+    command = estimator_command(matrix, spec, binary)
+    started = time.monotonic()
+    environment = {**os.environ, REPEAT_ENV: str(spec.repeat)}
+    status: dict[str, Any] = {"run": spec.key, "command": command}
+    try:
+        result = subprocess.run(
+            command, capture_output=True, text=True, timeout=matrix.timeout_s, env=environment, check=False
+        )
+        (spec.folder / "stdout.log").write_text(result.stdout)
+        (spec.folder / "stderr.log").write_text(result.stderr)
+        status["returncode"] = result.returncode
+        if result.returncode != 0:
+            status.update(
+                state="failed",
+                reason=f"estimator exited with {result.returncode}",
+                stderr=_tail(result.stderr),
+            )
+        elif not (spec.folder / TRAJECTORY_FILE).is_file():
+            status.update(state="failed", reason=f"estimator wrote no {TRAJECTORY_FILE}")
+        else:
+            try:
+                record = evaluate_run(spec, matrix.eval_options)
+                write_text_atomically(spec.folder / "metrics.json", json.dumps(record, indent=2) + "\n")
+                status["state"] = "ok"
+            except StillpointError as error:
+                status.update(state="failed", reason=f"evaluation failed (lost track?): {error}")
+    except subprocess.TimeoutExpired:
+        status.update(state="failed", reason=f"timed out after {matrix.timeout_s:g} s")
+    except OSError as error:
+        status.update(state="failed", reason=f"cannot start the estimator: {error}")
+    status["seconds"] = time.monotonic() - started
+    write_text_atomically(spec.folder / "status.json", json.dumps(status, indent=2) + "\n")
+    return status
+
+
+def run_matrix(
+    matrix: Matrix,
+    out: Path,
+    binary: Path,
+    jobs: int,
+    evaluate_run: Callable[[RunSpec, EvalOptions], dict[str, Any]],
+    progress: Callable[[int], Any] | None = None,
+) -> list[RunSpec]:
+    """Runs every unfinished run, up to `jobs` at a time; returns the full plan."""
+    specs = plan(matrix, out)
+    todo = [spec for spec in specs if not is_finished(spec)]
+    if progress:
+        progress(len(specs) - len(todo))
+    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+        futures = [pool.submit(execute, matrix, spec, binary, evaluate_run) for spec in todo]
+        for future in as_completed(futures):
+            future.result()
+            if progress:
+                progress(1)
+    return specs
+
+
+# ---- summary ------------------------------------------------------------------------------------
+
+
+@dataclass
+class Cell:
+    sequence: str
+    configuration: str
+    ok: int
+    failed: list[dict[str, Any]]
+    metrics: dict[str, dict[str, dict[str, float]]]  # metric -> stat -> {median, min, max}
+    coverage: dict[str, float] | None
+    median_run: Path | None  # the run whose APE rmse is the median (for figures)
+
+
+def _spread(values: list[float]) -> dict[str, float]:
+    return {"median": float(np.median(values)), "min": float(np.min(values)), "max": float(np.max(values))}
+
+
+def summarise(matrix: Matrix, specs: list[RunSpec]) -> list[Cell]:
+    cells = []
+    for sequence in matrix.sequences:
+        for configuration in matrix.configurations:
+            runs = [s for s in specs if s.sequence is sequence and s.configuration is configuration]
+            records, failed = [], []
+            for spec in runs:
+                status = read_status(spec.folder) or {"state": "failed", "reason": "never finished"}
+                if status.get("state") == "ok" and (spec.folder / "metrics.json").is_file():
+                    records.append((spec, json.loads((spec.folder / "metrics.json").read_text())))
+                else:
+                    failed.append({"repeat": spec.repeat, "reason": status.get("reason", "unknown")})
+            metrics: dict[str, dict[str, dict[str, float]]] = {}
+            for name in records[0][1]["metrics"] if records else []:
+                metrics[name] = {
+                    stat: _spread(
+                        [r["metrics"][name]["stats"][stat] for _, r in records if name in r["metrics"]]
+                    )
+                    for stat in STATISTICS
+                }
+            fractions = [r["coverage"]["fraction"] for _, r in records if r.get("coverage")]
+            median_run = None
+            if records:
+                ordered = sorted(records, key=lambda item: item[1]["metrics"]["ape_trans"]["stats"]["rmse"])
+                median_run = ordered[(len(ordered) - 1) // 2][0].folder
+            cells.append(
+                Cell(
+                    sequence.name,
+                    configuration.name,
+                    len(records),
+                    failed,
+                    metrics,
+                    _spread(fractions) if fractions else None,
+                    median_run,
+                )
+            )
+    return cells
