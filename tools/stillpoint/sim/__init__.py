@@ -1,0 +1,1 @@
+"""Scenario generator: rendered RGB-D and stereo sequences with exact ground truth."""

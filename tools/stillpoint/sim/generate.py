@@ -1,0 +1,310 @@
+"""Scenario sequences: render a scene along its route and write a dataset with exact ground truth.
+
+RGB-D output uses the TUM layout (rgb/, depth/ 16-bit with 5000 units per metre, rgb.txt,
+depth.txt, groundtruth.txt); stereo output uses Stillpoint's own layout (left/, right/,
+frames.txt, dataset.yaml, groundtruth.txt; see docs/formats.md). Both add mask/ (per-frame
+instance masks of the people: 0 = static, k = person k), camera.yaml (a stillpoint-slam config for
+the camera) and sim.json (how the sequence was made). Output is deterministic for a seed: each
+frame's noise comes from its own generator seeded by (seed, frame index), so frames can be
+rendered in parallel and still come out identical.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import hashlib
+import json
+import multiprocessing
+import os
+from collections.abc import Callable, Iterator
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from stillpoint.errors import StillpointError
+from stillpoint.io.atomic import atomic_directory
+from stillpoint.sim.motion import CameraPath
+from stillpoint.sim.render import CAMERAS, CameraModel, Renderer
+from stillpoint.sim.scene import DEFAULT_SCENE, Scene, Surface, load_scene
+
+DEPTH_FACTOR = 5000.0  # raw units per metre in depth PNGs (TUM convention)
+DEFAULT_FPS = 30.0
+# Kinect-like axial depth noise, sigma(z) = a + b (z - z0)^2 (Nguyen, Izadi, Lovell, 3DIMPVT 2012).
+KINECT_SIGMA_A, KINECT_SIGMA_B, KINECT_SIGMA_Z0 = 0.0012, 0.0019, 0.4
+EDGE_JUMP_M = 0.1  # with depth noise on, pixels next to a depth jump larger than this are missing
+LOW_LIGHT_AMBIENT = 0.12
+LOW_LIGHT_NOISE_SIGMA = 0.02
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str
+    agents: bool = False
+    lights_on: bool = True
+    ambient: float | None = None  # None: the scene's
+    props: bool = True
+    plain_surfaces: bool = False
+    noise_sigma: float | None = None  # None: the camera's
+
+
+SCENARIOS = {
+    "ideal": Scenario("ideal", "the textured, lit room, static"),
+    "low_light": Scenario(
+        "low_light",
+        "lights off, a dim ambient, more sensor noise",
+        lights_on=False,
+        ambient=LOW_LIGHT_AMBIENT,
+        noise_sigma=LOW_LIGHT_NOISE_SIGMA,
+    ),
+    "low_texture": Scenario(
+        "low_texture", "props removed, plain walls, floor and ceiling", props=False, plain_surfaces=True
+    ),
+    "dynamic": Scenario("dynamic", "the ideal room with people walking through the view", agents=True),
+}
+
+
+@dataclass
+class SimRequest:
+    out: Path
+    scenario: str = "ideal"
+    camera: str = "reference"
+    frames: int = 300
+    seed: int = 0
+    stereo: bool = False
+    scene: Path = DEFAULT_SCENE
+    depth_noise: bool = False
+    sensor_noise: bool = True
+    fps: float = DEFAULT_FPS
+    jobs: int = 0  # 0: one per core
+
+
+def scenario_scene(scene: Scene, scenario: Scenario) -> Scene:
+    if not scenario.plain_surfaces:
+        return scene
+    plain = Surface("plain", 1.0)
+    return dataclasses.replace(scene, walls=[plain] * 4, floor=plain, ceiling=plain)
+
+
+def stamp_text(index: int, fps: float) -> str:
+    return f"{index / fps:.6f}"
+
+
+def kinect_noise(depth: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """Adds axial noise growing with z^2 and removes depth next to discontinuities."""
+    sigma = KINECT_SIGMA_A + KINECT_SIGMA_B * (depth - KINECT_SIGMA_Z0) ** 2
+    noisy = depth + rng.normal(0.0, 1.0, depth.shape) * sigma
+    jump = np.zeros(depth.shape, bool)
+    dx, dy = np.abs(np.diff(depth, axis=1)) > EDGE_JUMP_M, np.abs(np.diff(depth, axis=0)) > EDGE_JUMP_M
+    jump[:, 1:] |= dx
+    jump[:, :-1] |= dx
+    jump[1:, :] |= dy
+    jump[:-1, :] |= dy
+    noisy[jump] = np.inf
+    return noisy
+
+
+def depth_png(depth: np.ndarray, camera: CameraModel) -> np.ndarray:
+    valid = np.isfinite(depth) & (depth >= camera.near) & (depth <= camera.far)
+    return np.where(valid, np.round(depth * DEPTH_FACTOR), 0).astype(np.uint16)
+
+
+def colour_png(colour: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
+    noisy = colour + rng.standard_normal(colour.shape, dtype=np.float32) * sigma if sigma > 0 else colour
+    return cv2.cvtColor((np.clip(noisy, 0, 1) * 255 + 0.5).astype(np.uint8), cv2.COLOR_RGB2BGR)
+
+
+class FrameWriter:
+    """Renders and writes one frame; built once per worker process."""
+
+    def __init__(self, request: SimRequest, scene: Scene, folder: Path):
+        self.request, self.folder = request, folder
+        self.scenario = SCENARIOS[request.scenario]
+        self.camera = CAMERAS[request.camera]
+        self.scene = scenario_scene(scene, self.scenario)
+        self.renderer = Renderer(self.scene, self.camera)
+        self.path = CameraPath(self.scene.route)
+
+    def __call__(self, index: int) -> None:
+        request, camera, scenario = self.request, self.camera, self.scenario
+        name = stamp_text(index, request.fps)
+        t = float(name)
+        pose = self.path.pose(t)
+        rng = np.random.default_rng([request.seed, index])
+        options = dict(
+            agents=scenario.agents,
+            lights_on=scenario.lights_on,
+            ambient=scenario.ambient,
+            props=scenario.props,
+        )
+        left = self.renderer.render(pose, t, **options)
+        sigma = (
+            (scenario.noise_sigma if scenario.noise_sigma is not None else camera.noise_sigma)
+            if request.sensor_noise
+            else 0.0
+        )
+        depth = kinect_noise(left.depth, rng) if request.depth_noise else left.depth
+        primary = "left" if request.stereo else "rgb"
+        cv2.imwrite(str(self.folder / primary / f"{name}.png"), colour_png(left.colour, sigma, rng))
+        cv2.imwrite(str(self.folder / "depth" / f"{name}.png"), depth_png(depth, camera))
+        cv2.imwrite(str(self.folder / "mask" / f"{name}.png"), left.instance)
+        if request.stereo:
+            right = self.renderer.render(pose, t, offset_x=camera.baseline, viewer=pose[:3, 3], **options)
+            cv2.imwrite(str(self.folder / "right" / f"{name}.png"), colour_png(right.colour, sigma, rng))
+
+
+_WORKER: FrameWriter | None = None
+
+
+#: Worker processes each use one thread: with one process per core, BLAS or OpenCV threads inside
+#: them only contend (measured: 4.6 frames/s with them against 8.7 without, 640x480, 2 cores).
+SINGLE_THREAD_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def _init_worker(request: SimRequest, scene: Scene, folder: Path) -> None:
+    global _WORKER  # one renderer per worker process, built once (process-local state)
+    cv2.setNumThreads(1)
+    _WORKER = FrameWriter(request, scene, folder)
+
+
+@contextlib.contextmanager
+def _worker_pool(jobs: int, request: SimRequest, scene: Scene, folder: Path) -> Iterator[ProcessPoolExecutor]:
+    """Spawned (not forked) workers, started while the thread limits are in the environment, so
+    they apply when each worker imports numpy; the parent's environment is restored after."""
+    saved = {key: os.environ.get(key) for key in SINGLE_THREAD_ENV}
+    os.environ.update(SINGLE_THREAD_ENV)
+    try:
+        with ProcessPoolExecutor(
+            jobs,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_init_worker,
+            initargs=(request, scene, folder),
+        ) as pool:
+            yield pool
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
+def _render_in_worker(index: int) -> int:
+    assert _WORKER is not None
+    _WORKER(index)
+    return index
+
+
+def tum_line(stamp: str, pose: np.ndarray) -> str:
+    from scipy.spatial.transform import Rotation
+
+    x, y, z, w = Rotation.from_matrix(pose[:3, :3]).as_quat()
+    tx, ty, tz = pose[:3, 3]
+    return f"{stamp} {tx:.9f} {ty:.9f} {tz:.9f} {x:.9f} {y:.9f} {z:.9f} {w:.9f}"
+
+
+def camera_config(camera: CameraModel, stereo: bool, fps: float) -> str:
+    """A stillpoint-slam config for the simulated camera."""
+    common = f"""camera:
+  type: {"stereo" if stereo else "rgbd"}
+  width: {camera.width}                  # [px]
+  height: {camera.height}                 # [px]
+  fps: {fps}                   # [Hz]
+  fx: {camera.fx}                 # [px]
+  fy: {camera.fy}                 # [px]
+  cx: {camera.cx}                   # [px]
+  cy: {camera.cy}                   # [px]
+  depth_near: {camera.near}            # [m] the simulated sensor's range
+  depth_far: {camera.far}             # [m]
+"""
+    if stereo:
+        return (
+            f"# Generated by stillpoint sim: rectified stereo in Stillpoint's layout.\n"
+            f"dataset:\n  layout: stillpoint\n{common}  rectified: true\n  baseline: {camera.baseline}\n"
+        )
+    return (
+        f"# Generated by stillpoint sim: RGB-D in the TUM layout.\n"
+        f"dataset:\n  layout: tum\n{common}  depth_factor: {DEPTH_FACTOR}\n"
+        f"  virtual_baseline: {camera.baseline}      # [m] = the simulated stereo baseline\n"
+    )
+
+
+def write_lists(folder: Path, request: SimRequest, path: CameraPath) -> None:
+    names = [stamp_text(i, request.fps) for i in range(request.frames)]
+    ground_truth = [tum_line(name, path.pose(float(name))) for name in names]
+    (folder / "groundtruth.txt").write_text(
+        "# timestamp tx ty tz qx qy qz qw (T_wc, world z up)\n" + "\n".join(ground_truth) + "\n"
+    )
+    if request.stereo:
+        (folder / "frames.txt").write_text(
+            "# timestamp left right\n" + "".join(f"{n} left/{n}.png right/{n}.png\n" for n in names)
+        )
+        (folder / "dataset.yaml").write_text(
+            "format: stillpoint-dataset\nversion: 1\nsensor: stereo\nframes: frames.txt\n"
+            "groundtruth: groundtruth.txt\ncamera_config: camera.yaml\n"
+        )
+    else:
+        (folder / "rgb.txt").write_text(
+            "# color images\n# timestamp filename\n" + "".join(f"{n} rgb/{n}.png\n" for n in names)
+        )
+        (folder / "depth.txt").write_text(
+            "# depth maps\n# timestamp filename\n" + "".join(f"{n} depth/{n}.png\n" for n in names)
+        )
+
+
+def generate(request: SimRequest, progress: Callable[[int], object] | None = None) -> dict:
+    """Writes the sequence to request.out (all or nothing) and returns its sim.json record."""
+    if request.scenario not in SCENARIOS:
+        raise StillpointError(
+            f"unknown scenario '{request.scenario}'; expected one of {', '.join(SCENARIOS)}"
+        )
+    if request.camera not in CAMERAS:
+        raise StillpointError(f"unknown camera '{request.camera}'; expected one of {', '.join(CAMERAS)}")
+    if request.frames < 1:
+        raise StillpointError(f"--frames must be >= 1, got {request.frames}")
+    scene = load_scene(request.scene)
+    jobs = request.jobs or os.cpu_count() or 1
+    with atomic_directory(request.out) as folder:
+        for sub in ("left", "right") if request.stereo else ("rgb",):
+            (folder / sub).mkdir()
+        (folder / "depth").mkdir()
+        (folder / "mask").mkdir()
+        write_lists(folder, request, CameraPath(scenario_scene(scene, SCENARIOS[request.scenario]).route))
+        if jobs == 1:
+            writer = FrameWriter(request, scene, folder)
+            for index in range(request.frames):
+                writer(index)
+                if progress:
+                    progress(1)
+        else:
+            with _worker_pool(jobs, request, scene, folder) as pool:
+                for _ in pool.map(_render_in_worker, range(request.frames), chunksize=4):
+                    if progress:
+                        progress(1)
+        (folder / "camera.yaml").write_text(
+            camera_config(CAMERAS[request.camera], request.stereo, request.fps)
+        )
+        record = {
+            "generator": "stillpoint sim",
+            "format_version": FORMAT_VERSION,
+            "scenario": request.scenario,
+            "description": SCENARIOS[request.scenario].description,
+            "camera": dataclasses.asdict(CAMERAS[request.camera]),
+            "camera_preset": request.camera,
+            "frames": request.frames,
+            "fps": request.fps,
+            "seed": request.seed,
+            "stereo": request.stereo,
+            "depth_noise": request.depth_noise,
+            "sensor_noise": request.sensor_noise,
+            "scene": str(request.scene),
+            "scene_sha256": hashlib.sha256(Path(request.scene).read_bytes()).hexdigest(),
+            "people": len(scene.agents) if SCENARIOS[request.scenario].agents else 0,
+        }
+        (folder / "sim.json").write_text(json.dumps(record, indent=2) + "\n")
+    return record

@@ -1,0 +1,113 @@
+"""Where the camera and the people are at any time.
+
+The camera drives like a robot: straight runs between waypoints and sharp turns on the spot at
+corners, each phase eased in and out (smoothstep), so position and orientation are smooth; a
+gentle sway of yaw and pitch while moving keeps the view from being perfectly planar. The route
+closes on its first waypoint and repeats, so long sequences loop back to the start.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from stillpoint.sim.scene import Agent, Route
+
+SWAY_PERIOD_YAW_S = 4.0
+SWAY_PERIOD_PITCH_S = 2.7
+PITCH_SWAY_FRACTION = 0.5
+
+
+def smoothstep(x: float) -> float:
+    x = min(max(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+def wrap_angle(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@dataclass
+class Phase:
+    start: float
+    duration: float
+    kind: str  # "turn" or "move"
+    origin: tuple[float, float]
+    target: tuple[float, float]
+    yaw_from: float
+    yaw_to: float
+
+
+def camera_rotation(yaw: float, pitch: float) -> np.ndarray:
+    """R_wc for a camera looking along (yaw, pitch) in a z-up world, in the OpenCV camera frame
+    (x right, y down, z forward): columns are the camera axes in world coordinates."""
+    forward = np.array([math.cos(yaw) * math.cos(pitch), math.sin(yaw) * math.cos(pitch), math.sin(pitch)])
+    right = np.array([math.sin(yaw), -math.cos(yaw), 0.0])
+    down = np.cross(forward, right)
+    return np.stack([right, down, forward], axis=1)
+
+
+class CameraPath:
+    def __init__(self, route: Route):
+        self.route = route
+        points = [*route.waypoints, route.waypoints[0]]
+        headings = [math.atan2(b[1] - a[1], b[0] - a[0]) for a, b in zip(points, points[1:]) if a != b]
+        self.phases: list[Phase] = []
+        clock = 0.0
+        yaw = headings[0]
+        segments = [(a, b) for a, b in zip(points, points[1:]) if a != b]
+        for (a, b), heading in zip(segments, headings):
+            turn = wrap_angle(heading - yaw)
+            if abs(turn) > 1e-9:
+                duration = abs(math.degrees(turn)) / route.turn_rate
+                self.phases.append(Phase(clock, duration, "turn", a, a, yaw, yaw + turn))
+                clock += duration
+                yaw += turn
+            duration = math.dist(a, b) / route.speed
+            self.phases.append(Phase(clock, duration, "move", a, b, yaw, yaw))
+            clock += duration
+        self.duration = clock
+
+    def pose(self, t: float) -> np.ndarray:
+        """T_wc (4x4) at time t [s]; the route repeats after `duration`."""
+        local = t % self.duration
+        phase = next((p for p in self.phases if local < p.start + p.duration), self.phases[-1])
+        progress = smoothstep((local - phase.start) / phase.duration)
+        x = phase.origin[0] + (phase.target[0] - phase.origin[0]) * progress
+        y = phase.origin[1] + (phase.target[1] - phase.origin[1]) * progress
+        yaw = phase.yaw_from + (phase.yaw_to - phase.yaw_from) * progress
+        sway = math.radians(self.route.sway_deg)
+        yaw += sway * math.sin(2 * math.pi * t / SWAY_PERIOD_YAW_S)
+        pitch = PITCH_SWAY_FRACTION * sway * math.sin(2 * math.pi * t / SWAY_PERIOD_PITCH_S)
+        pose = np.eye(4)
+        pose[:3, :3] = camera_rotation(yaw, pitch)
+        pose[:3, 3] = (x, y, self.route.height)
+        return pose
+
+
+def agent_position(agent: Agent, t: float) -> tuple[float, float]:
+    """(x, y) of a person walking back and forth along the path, pausing at both ends."""
+    path = agent.path
+    lengths = [math.dist(a, b) for a, b in zip(path, path[1:])]
+    total = sum(lengths)
+    if total == 0 or agent.speed == 0:
+        return path[0]
+    walk = total / agent.speed
+    cycle = 2 * (walk + agent.pause)
+    local = (t + agent.start) % cycle
+    if local < walk:
+        distance = local * agent.speed
+    elif local < walk + agent.pause:
+        distance = total
+    elif local < 2 * walk + agent.pause:
+        distance = total - (local - walk - agent.pause) * agent.speed
+    else:
+        distance = 0.0
+    for index, ((a, b), length) in enumerate(zip(zip(path, path[1:]), lengths)):
+        if distance <= length or index == len(lengths) - 1:
+            f = 0.0 if length == 0 else min(distance / length, 1.0)
+            return (a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f)
+        distance -= length
+    return path[-1]
