@@ -55,6 +55,11 @@ def generate_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--no-sensor-noise", action="store_true", help="no image noise (for exact tests)")
     parser.add_argument("--jobs", type=int, default=0, help="render processes (0: one per core)")
+    parser.add_argument(
+        "--reuse",
+        action="store_true",
+        help="keep OUT when it was generated with the same options, scene and generator",
+    )
     return parser
 
 

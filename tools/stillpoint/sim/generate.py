@@ -82,6 +82,7 @@ class SimRequest:
     sensor_noise: bool = True
     fps: float = DEFAULT_FPS
     jobs: int = 0  # 0: one per core
+    reuse: bool = False  # keep an existing output made with the same request, scene and generator
 
 
 def scenario_scene(scene: Scene, scenario: Scenario) -> Scene:
@@ -257,6 +258,35 @@ def write_lists(folder: Path, request: SimRequest, path: CameraPath) -> None:
         )
 
 
+def describe(request: SimRequest, scene: Scene) -> dict:
+    """The sim.json record: everything the output depends on."""
+    scenario = SCENARIOS[request.scenario]
+    return {
+        "generator": "stillpoint sim",
+        "format_version": FORMAT_VERSION,
+        "scenario": request.scenario,
+        "description": scenario.description,
+        "camera": dataclasses.asdict(CAMERAS[request.camera]),
+        "camera_preset": request.camera,
+        "frames": request.frames,
+        "fps": request.fps,
+        "seed": request.seed,
+        "stereo": request.stereo,
+        "depth_noise": request.depth_noise,
+        "sensor_noise": request.sensor_noise,
+        "scene": str(request.scene),
+        "scene_sha256": hashlib.sha256(Path(request.scene).read_bytes()).hexdigest(),
+        "people": len(scene.agents) if scenario.agents else 0,
+    }
+
+
+def _matches(existing: Path, record: dict) -> bool:
+    try:
+        return json.loads(existing.read_text()) == record
+    except (OSError, json.JSONDecodeError):
+        return False
+
+
 def generate(request: SimRequest, progress: Callable[[int], object] | None = None) -> dict:
     """Writes the sequence to request.out (all or nothing) and returns its sim.json record."""
     if request.scenario not in SCENARIOS:
@@ -268,6 +298,9 @@ def generate(request: SimRequest, progress: Callable[[int], object] | None = Non
     if request.frames < 1:
         raise StillpointError(f"--frames must be >= 1, got {request.frames}")
     scene = load_scene(request.scene)
+    record = describe(request, scene)
+    if request.reuse and _matches(request.out / "sim.json", record):
+        return {**record, "reused": True}
     jobs = request.jobs or os.cpu_count() or 1
     with atomic_directory(request.out) as folder:
         for sub in ("left", "right") if request.stereo else ("rgb",):
@@ -289,22 +322,5 @@ def generate(request: SimRequest, progress: Callable[[int], object] | None = Non
         (folder / "camera.yaml").write_text(
             camera_config(CAMERAS[request.camera], request.stereo, request.fps)
         )
-        record = {
-            "generator": "stillpoint sim",
-            "format_version": FORMAT_VERSION,
-            "scenario": request.scenario,
-            "description": SCENARIOS[request.scenario].description,
-            "camera": dataclasses.asdict(CAMERAS[request.camera]),
-            "camera_preset": request.camera,
-            "frames": request.frames,
-            "fps": request.fps,
-            "seed": request.seed,
-            "stereo": request.stereo,
-            "depth_noise": request.depth_noise,
-            "sensor_noise": request.sensor_noise,
-            "scene": str(request.scene),
-            "scene_sha256": hashlib.sha256(Path(request.scene).read_bytes()).hexdigest(),
-            "people": len(scene.agents) if SCENARIOS[request.scenario].agents else 0,
-        }
         (folder / "sim.json").write_text(json.dumps(record, indent=2) + "\n")
     return record

@@ -40,7 +40,7 @@ def person_realism(folder: Path, model: Path) -> dict:
             eligible += 1
             best = max(((d.mask & person).sum() / (d.mask | person).sum() for d in detections), default=0.0)
             ious.append(float(best))
-            detected += best >= MIN_MASK_IOU
+            detected += int(best >= MIN_MASK_IOU)
     return {
         "people_instances": eligible,
         "detected": detected,
