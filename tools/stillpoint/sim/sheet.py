@@ -6,6 +6,7 @@ from pathlib import Path
 
 import cv2
 import numpy as np
+from PIL import Image
 
 from stillpoint.sim.generate import DEFAULT_FPS, SCENARIOS, colour_png, scenario_scene
 from stillpoint.sim.motion import CameraPath
@@ -13,6 +14,7 @@ from stillpoint.sim.render import CAMERAS, Renderer
 from stillpoint.sim.scene import load_scene
 
 TILE_WIDTH = 320
+PALETTE_COLOURS = 256
 DEPTH_DISPLAY_MAX_M = 8.0
 MASK_COLOURS = ((0, 0, 0), (60, 60, 230), (60, 200, 60), (230, 120, 40))  # BGR per instance
 
@@ -69,4 +71,6 @@ def contact_sheet(out: Path, frame: int = 75, augmented: Path | None = None) -> 
         instance = cv2.imread(str(best), 0)
         rows.append(_row("augmented real sequence", colour, depth, instance))
     width = max(row.shape[1] for row in rows)
-    cv2.imwrite(str(out), np.vstack([np.pad(r, ((0, 0), (0, width - r.shape[1]), (0, 0))) for r in rows]))
+    sheet = np.vstack([np.pad(r, ((0, 0), (0, width - r.shape[1]), (0, 0))) for r in rows])
+    # A 256-colour palette keeps the PNG small enough for the docs (noise does not compress).
+    Image.fromarray(cv2.cvtColor(sheet, cv2.COLOR_BGR2RGB)).quantize(PALETTE_COLOURS).save(out, optimize=True)
