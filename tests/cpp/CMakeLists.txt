@@ -13,3 +13,16 @@ stillpoint_add_test(io trajectory_test SOURCES io/trajectory_test.cpp
   DEPS stillpoint::io stillpoint_test_support)
 stillpoint_add_test(system config_test SOURCES system/config_test.cpp
   DEPS stillpoint::system stillpoint_test_support opencv_imgcodecs)
+
+stillpoint_add_test(feature orb_test SOURCES feature/orb_test.cpp DEPS stillpoint::feature stillpoint_test_support opencv_imgproc)
+stillpoint_add_test(feature matching_test SOURCES feature/matching_test.cpp
+  DEPS stillpoint::feature stillpoint_test_support opencv_imgproc opencv_calib3d opencv_imgcodecs)
+
+if(STILLPOINT_BUILD_BENCHMARKS)
+  add_executable(bench_feature bench/feature_bench.cpp)
+  target_link_libraries(bench_feature PRIVATE stillpoint::feature benchmark::benchmark
+    opencv_features2d opencv_imgcodecs opencv_imgproc opencv_calib3d)
+  target_compile_definitions(bench_feature PRIVATE STILLPOINT_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  set_target_properties(bench_feature PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  stillpoint_apply_defaults(bench_feature)
+endif()
