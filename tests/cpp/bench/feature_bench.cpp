@@ -122,6 +122,17 @@ void BM_Extract_OpenCV(benchmark::State& state) {
 }
 BENCHMARK(BM_Extract_OpenCV)->Unit(benchmark::kMillisecond);
 
+// The same two, with OpenCV's thread pool limited to one thread (ours then runs level by level).
+template <void (*Benchmark)(benchmark::State&)>
+void single_thread(benchmark::State& state) {
+  const int threads = cv::getNumThreads();
+  cv::setNumThreads(1);
+  Benchmark(state);
+  cv::setNumThreads(threads);
+}
+BENCHMARK(single_thread<BM_Extract_Ours>)->Name("BM_Extract_Ours_1thread")->Unit(benchmark::kMillisecond);
+BENCHMARK(single_thread<BM_Extract_OpenCV>)->Name("BM_Extract_OpenCV_1thread")->Unit(benchmark::kMillisecond);
+
 void BM_Repeatability(benchmark::State& state) {
   const cv::Mat grey = tum_frame();
   const cv::Mat H = warp_matrix(grey.size());
