@@ -1,0 +1,82 @@
+"""`stillpoint bag info BAG` and `stillpoint bag convert BAG --out DIR ...`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from stillpoint.bag.convert import PRESETS, ConvertRequest, convert
+from stillpoint.bag.info import bag_info, format_info
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "bag", help="ROS 1 / ROS 2 bags (.bag, .db3, .mcap) to datasets, no ROS needed"
+    )
+    actions = parser.add_subparsers(dest="bag_command", required=True, metavar="ACTION")
+    info = actions.add_parser("info", help="topics, types, counts, rates, time span, image sizes")
+    info.add_argument("bag", type=Path)
+    info.add_argument("--json", action="store_true")
+    info.set_defaults(handler=lambda args, extra: show_info(args.bag, args.json))
+    conv = actions.add_parser(
+        "convert",
+        help="write a dataset (TUM layout for RGB-D, Stillpoint layout for stereo)",
+        description="Give --rgb/--depth (RGB-D) or --left/--right (stereo), or a --preset "
+        f"({', '.join(PRESETS)}); explicit topics override the preset's.",
+    )
+    conv.add_argument("bag", type=Path)
+    conv.add_argument("--out", type=Path, required=True)
+    conv.add_argument("--preset", choices=tuple(PRESETS))
+    for name, text in (
+        ("rgb", "colour image topic"),
+        ("depth", "depth image topic (registered to colour)"),
+        ("camera-info", "colour camera_info topic"),
+        ("left", "left image topic"),
+        ("right", "right image topic"),
+        ("left-info", "left camera_info"),
+        ("right-info", "right camera_info"),
+        ("gt", "ground truth: PoseStamped, TransformStamped, Odometry, or /tf with --gt-frames"),
+        ("imu", "sensor_msgs/Imu topic, saved as imu.csv"),
+    ):
+        conv.add_argument(f"--{name}", help=text)
+    conv.add_argument(
+        "--gt-frames", nargs=2, metavar=("PARENT", "CHILD"), help="the /tf edge used as ground truth"
+    )
+    conv.add_argument("--config", type=Path, help="a stillpoint-slam config to use instead of camera_info")
+    conv.add_argument("--receive-time", action="store_true", help="stamp frames with the bag's record time")
+    conv.set_defaults(handler=lambda args, extra: run_convert(args))
+
+
+def show_info(bag: Path, as_json: bool) -> int:
+    info = bag_info(bag)
+    print(json.dumps(info, indent=2) if as_json else format_info(info), end="" if not as_json else "\n")
+    return 0
+
+
+def run_convert(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    request = ConvertRequest(
+        args.bag,
+        args.out,
+        args.rgb,
+        args.depth,
+        args.camera_info,
+        args.left,
+        args.right,
+        args.left_info,
+        args.right_info,
+        args.gt,
+        tuple(args.gt_frames) if args.gt_frames else None,
+        args.imu,
+        args.config,
+        args.receive_time,
+        args.preset,
+    )
+    with tqdm(desc=f"convert {args.bag.name}", unit="msg", file=sys.stderr) as bar:
+        record = convert(request, progress=bar.update)
+    for key, value in record.items():
+        print(f"{key}: {value}")
+    return 0
