@@ -19,7 +19,7 @@ def typestore_for(kind: str):
 class BagWriter:
     """Messages in, a bag out; message classes come from `self.types`."""
 
-    def __init__(self, path: Path, kind: str):
+    def __init__(self, path: Path, kind: str, compress: bool = True):
         if kind not in KINDS:
             raise ValueError(f"kind must be one of {KINDS}")
         self.path, self.kind = Path(path), kind
@@ -43,10 +43,12 @@ class BagWriter:
             self.writer = Writer(self.path, version=9, storage_plugin=StoragePlugin.SQLITE3)
             self.writer.open()
         else:
-            from mcap.writer import Writer
+            from mcap.writer import CompressionType, Writer
 
             self.stream = self.path.open("wb")
-            self.writer = Writer(self.stream)
+            self.writer = Writer(
+                self.stream, compression=CompressionType.ZSTD if compress else CompressionType.NONE
+            )
             self.writer.start(profile="ros2", library="stillpoint")
 
     def _connection(self, topic: str, msgtype: str):

@@ -47,6 +47,20 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     conv.add_argument("--config", type=Path, help="a stillpoint-slam config to use instead of camera_info")
     conv.add_argument("--receive-time", action="store_true", help="stamp frames with the bag's record time")
     conv.set_defaults(handler=lambda args, extra: run_convert(args))
+    bench = actions.add_parser(
+        "bench", help="conversion throughput and peak memory on a generated >= 2 GB bag"
+    )
+    bench.add_argument("--out", type=Path, required=True, help="work folder (the bag is deleted afterwards)")
+    bench.add_argument("--gigabytes", type=float, default=2.0)
+    bench.set_defaults(handler=lambda args, extra: run_bench(args.out, args.gigabytes))
+
+
+def run_bench(out: Path, gigabytes: float) -> int:
+    from stillpoint.bag.bench import run
+
+    for key, value in run(out, gigabytes).items():
+        print(f"{key}: {value}")
+    return 0
 
 
 def show_info(bag: Path, as_json: bool) -> int:
