@@ -1,8 +1,9 @@
 # Modules in dependency order; a module may only depend on modules listed before it
-# (core -> camera -> io -> feature -> dynamic -> system). See docs/architecture.md.
+# (core -> camera -> io -> feature -> dynamic -> optim -> system). See docs/architecture.md.
 add_subdirectory(core)
 add_subdirectory(camera)
 add_subdirectory(io)
 add_subdirectory(feature)
 add_subdirectory(dynamic)
+add_subdirectory(optim)
 add_subdirectory(system)

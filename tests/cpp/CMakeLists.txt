@@ -26,3 +26,5 @@ if(STILLPOINT_BUILD_BENCHMARKS)
   set_target_properties(bench_feature PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
   stillpoint_apply_defaults(bench_feature)
 endif()
+
+stillpoint_add_test(optim optim_test SOURCES optim/optim_test.cpp DEPS stillpoint::optim)

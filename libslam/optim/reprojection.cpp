@@ -1,0 +1,74 @@
+#include "optim/reprojection.h"
+
+namespace sp {
+
+namespace {
+
+constexpr double kMinDepth = 1e-6;  // [m] points at or behind the camera give no valid residual
+
+template <int kRows>
+bool evaluate(const ProjectionModel& model, const Measurement& measurement, const double* pose,
+              const Eigen::Vector3d& point, double* residuals, double* pose_jacobian, double* point_jacobian) {
+  const SE3 T_cw = block_to_pose(pose);
+  const Eigen::Vector3d p = T_cw * point;
+  if (p.z() < kMinDepth) return false;
+  double prediction[3];
+  Eigen::Matrix<double, kRows, 3, Eigen::RowMajor> J_p;
+  project(model, p, kRows, prediction, J_p.data());
+  const double weight = 1.0 / measurement.sigma;
+  residuals[0] = weight * (prediction[0] - measurement.uv.x());
+  residuals[1] = weight * (prediction[1] - measurement.uv.y());
+  if (kRows == 3) residuals[2] = weight * (prediction[2] - measurement.right_u);
+  if (pose_jacobian) {
+    Eigen::Map<Eigen::Matrix<double, kRows, kPoseAmbient, Eigen::RowMajor>> J(pose_jacobian);
+    Eigen::Matrix3d minus_skew;
+    minus_skew << 0, p.z(), -p.y(), -p.z(), 0, p.x(), p.y(), -p.x(), 0;  // -[p]x
+    J.setZero();
+    J.template leftCols<3>() = weight * J_p * minus_skew;
+    J.template middleCols<3>(3) = weight * J_p;
+  }
+  if (point_jacobian) {
+    Eigen::Map<Eigen::Matrix<double, kRows, 3, Eigen::RowMajor>> J(point_jacobian);
+    J = weight * J_p * T_cw.linear();
+  }
+  return true;
+}
+
+}  // namespace
+
+void project(const ProjectionModel& model, const Eigen::Vector3d& p, int rows, double* prediction,
+             double* jacobian_p) {
+  const double inverse_z = 1.0 / p.z();
+  const double u = model.fx * p.x() * inverse_z + model.cx;
+  prediction[0] = u;
+  prediction[1] = model.fy * p.y() * inverse_z + model.cy;
+  if (rows == 3) prediction[2] = u - model.bf * inverse_z;
+  if (!jacobian_p) return;
+  const double z2 = inverse_z * inverse_z;
+  double* J = jacobian_p;
+  J[0] = model.fx * inverse_z, J[1] = 0.0, J[2] = -model.fx * p.x() * z2;
+  J[3] = 0.0, J[4] = model.fy * inverse_z, J[5] = -model.fy * p.y() * z2;
+  if (rows == 3) J[6] = model.fx * inverse_z, J[7] = 0.0, J[8] = (-model.fx * p.x() + model.bf) * z2;
+}
+
+template <int kRows>
+bool ReprojectionResidual<kRows>::Evaluate(double const* const* parameters, double* residuals,
+                                           double** jacobians) const {
+  const Eigen::Map<const Eigen::Vector3d> point(parameters[1]);
+  return evaluate<kRows>(model_, measurement_, parameters[0], point, residuals, jacobians ? jacobians[0] : nullptr,
+                         jacobians ? jacobians[1] : nullptr);
+}
+
+template <int kRows>
+bool PoseOnlyResidual<kRows>::Evaluate(double const* const* parameters, double* residuals,
+                                       double** jacobians) const {
+  return evaluate<kRows>(model_, measurement_, parameters[0], point_, residuals, jacobians ? jacobians[0] : nullptr,
+                         nullptr);
+}
+
+template class ReprojectionResidual<2>;
+template class ReprojectionResidual<3>;
+template class PoseOnlyResidual<2>;
+template class PoseOnlyResidual<3>;
+
+}  // namespace sp

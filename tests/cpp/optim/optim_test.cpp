@@ -1,0 +1,171 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "core/error.h"
+#include "optim/pose_optimizer.h"
+#include "optim/reprojection.h"
+#include "optim/triangulation.h"
+
+namespace sp {
+namespace {
+
+const ProjectionModel kModel{525.0, 520.0, 319.5, 239.5, 525.0 * 0.08};
+constexpr double kStep = 1e-6;
+
+SE3 some_pose() {
+  return se3_from_translation_quaternion({0.3, -0.2, 0.5}, Eigen::Quaterniond(0.96, 0.12, -0.2, 0.15));
+}
+
+// Numeric Jacobian of a cost function with respect to its pose block, in the tangent space of
+// Se3Manifold (perturb with Plus), and with respect to the point block when it has one.
+template <int kRows>
+void expect_jacobians_match(const ceres::CostFunction& cost, PoseBlock pose, Eigen::Vector3d point, bool has_point) {
+  double* parameters[2] = {pose.data(), point.data()};
+  Eigen::Matrix<double, kRows, kPoseAmbient, Eigen::RowMajor> J_pose_ambient;
+  Eigen::Matrix<double, kRows, 3, Eigen::RowMajor> J_point;
+  double* jacobians[2] = {J_pose_ambient.data(), J_point.data()};
+  Eigen::Matrix<double, kRows, 1> r0;
+  ASSERT_TRUE(cost.Evaluate(parameters, r0.data(), jacobians));
+  const Se3Manifold manifold;
+  Eigen::Matrix<double, kPoseAmbient, kPoseTangent, Eigen::RowMajor> plus_jacobian;
+  manifold.PlusJacobian(pose.data(), plus_jacobian.data());
+  const Eigen::Matrix<double, kRows, kPoseTangent> analytic = J_pose_ambient * plus_jacobian;
+  for (int k = 0; k < kPoseTangent; ++k) {
+    Eigen::Matrix<double, 6, 1> delta = Eigen::Matrix<double, 6, 1>::Zero();
+    PoseBlock plus, minus;
+    delta(k) = kStep;
+    manifold.Plus(pose.data(), delta.data(), plus.data());
+    delta(k) = -kStep;
+    manifold.Plus(pose.data(), delta.data(), minus.data());
+    Eigen::Matrix<double, kRows, 1> r_plus, r_minus;
+    double* p_plus[2] = {plus.data(), point.data()};
+    double* p_minus[2] = {minus.data(), point.data()};
+    cost.Evaluate(p_plus, r_plus.data(), nullptr);
+    cost.Evaluate(p_minus, r_minus.data(), nullptr);
+    const Eigen::Matrix<double, kRows, 1> numeric = (r_plus - r_minus) / (2 * kStep);
+    EXPECT_LT((numeric - analytic.col(k)).norm(), 1e-5 * std::max(1.0, numeric.norm())) << "pose column " << k;
+  }
+  if (!has_point) return;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Vector3d plus = point, minus = point;
+    plus(k) += kStep;
+    minus(k) -= kStep;
+    Eigen::Matrix<double, kRows, 1> r_plus, r_minus;
+    double* p_plus[2] = {pose.data(), plus.data()};
+    double* p_minus[2] = {pose.data(), minus.data()};
+    cost.Evaluate(p_plus, r_plus.data(), nullptr);
+    cost.Evaluate(p_minus, r_minus.data(), nullptr);
+    const Eigen::Matrix<double, kRows, 1> numeric = (r_plus - r_minus) / (2 * kStep);
+    EXPECT_LT((numeric - J_point.col(k)).norm(), 1e-5 * std::max(1.0, numeric.norm())) << "point column " << k;
+  }
+}
+
+TEST(Residuals, AnalyticJacobiansMatchNumericDifferentiation) {
+  const PoseBlock pose = pose_to_block(some_pose());
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> xy(-1.5, 1.5), z(1.0, 6.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Vector3d point_c(xy(rng), xy(rng), z(rng));
+    const Eigen::Vector3d point = some_pose().inverse() * point_c;
+    Measurement mono{{300.0, 200.0}, -1.0, 1.2};
+    Measurement stereo{{300.0, 200.0}, 280.0, 1.44};
+    expect_jacobians_match<2>(MonoResidual(kModel, mono), pose, point, true);
+    expect_jacobians_match<3>(StereoResidual(kModel, stereo), pose, point, true);
+    expect_jacobians_match<2>(MonoPoseResidual(kModel, mono, point), pose, point, false);
+    expect_jacobians_match<3>(StereoPoseResidual(kModel, stereo, point), pose, point, false);
+  }
+}
+
+TEST(Residuals, ZeroAtTheTrueProjectionAndInvalidBehindTheCamera) {
+  const SE3 T = some_pose();
+  const Eigen::Vector3d point = T.inverse() * Eigen::Vector3d(0.2, -0.1, 2.0);
+  double predicted[3];
+  project(kModel, T * point, 3, predicted, nullptr);
+  const StereoPoseResidual cost(kModel, Measurement{{predicted[0], predicted[1]}, predicted[2], 1.0}, point);
+  PoseBlock pose = pose_to_block(T);
+  const double* parameters[1] = {pose.data()};
+  double residual[3];
+  ASSERT_TRUE(cost.Evaluate(parameters, residual, nullptr));
+  EXPECT_NEAR(Eigen::Vector3d(residual[0], residual[1], residual[2]).norm(), 0.0, 1e-9);
+  const Eigen::Vector3d behind = T.inverse() * Eigen::Vector3d(0.0, 0.0, -1.0);
+  EXPECT_FALSE(StereoPoseResidual(kModel, Measurement{}, behind).Evaluate(parameters, residual, nullptr));
+}
+
+struct Scene {
+  SE3 truth;
+  std::vector<PoseObservation> observations;
+  std::vector<bool> is_outlier;
+};
+
+Scene noisy_scene(double noise_px, double outlier_fraction, bool stereo) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> xy(-2.0, 2.0), z(1.0, 8.0), uniform(0.0, 1.0), pixel(0.0, 640.0);
+  std::normal_distribution<double> noise(0.0, noise_px);
+  Scene scene{some_pose(), {}, {}};
+  for (int i = 0; i < 300; ++i) {
+    const Eigen::Vector3d p_c(xy(rng), xy(rng), z(rng));
+    double predicted[3];
+    project(kModel, p_c, 3, predicted, nullptr);
+    const bool outlier = uniform(rng) < outlier_fraction;
+    Measurement m{{predicted[0] + noise(rng), predicted[1] + noise(rng)}, stereo ? predicted[2] + noise(rng) : -1.0, 1.0};
+    if (outlier) {
+      m.uv = {pixel(rng), pixel(rng) * 0.75};
+      if (stereo) m.right_u = m.uv.x() - 20.0;
+    }
+    scene.observations.push_back({scene.truth.inverse() * p_c, m});
+    scene.is_outlier.push_back(outlier);
+  }
+  return scene;
+}
+
+void expect_recovers_pose(bool stereo) {
+  const Scene scene = noisy_scene(1.0, 0.2, stereo);
+  const SE3 start = se3_exp((Eigen::Matrix<double, 6, 1>() << 0.05, -0.03, 0.04, 0.1, -0.08, 0.12).finished()) *
+                    scene.truth;
+  const PoseResult result = optimize_pose(start, scene.observations, kModel);
+  const SE3 error = result.T_cw * scene.truth.inverse();
+  EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * 180.0 / M_PI, 0.1);
+  EXPECT_LT(error.translation().norm(), 0.01);
+  int agreed = 0;
+  for (std::size_t i = 0; i < scene.observations.size(); ++i) agreed += result.inlier[i] == !scene.is_outlier[i];
+  EXPECT_GT(agreed, 0.95 * scene.observations.size());
+}
+
+TEST(PoseOptimizer, RecoversThePoseFromStereoMeasurementsWithOutliers) { expect_recovers_pose(true); }
+TEST(PoseOptimizer, RecoversThePoseFromMonoMeasurementsWithOutliers) { expect_recovers_pose(false); }
+
+TEST(PoseOptimizer, RejectsAnEmptyProblem) { EXPECT_THROW(optimize_pose(SE3::Identity(), {}, kModel), Error); }
+
+TEST(Triangulation, RecoversPointsWithinNoise) {
+  const SE3 T1 = SE3::Identity();
+  const SE3 T2 = se3_from_translation_quaternion({-0.3, 0.02, 0.05}, Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY())));
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> xy(-1.0, 1.0), z(2.0, 5.0);
+  std::normal_distribution<double> noise(0.0, 0.5 / kModel.fx);  // half a pixel
+  double worst_exact = 0.0, total_noisy = 0.0;
+  const int count = 200;
+  for (int i = 0; i < count; ++i) {
+    const Eigen::Vector3d X(xy(rng), xy(rng), z(rng));
+    const Eigen::Vector3d p1 = T1 * X, p2 = T2 * X;
+    const Eigen::Vector2d x1 = p1.head<2>() / p1.z(), x2 = p2.head<2>() / p2.z();
+    const auto exact = triangulate(T1, T2, x1, x2);
+    ASSERT_TRUE(exact.has_value());
+    worst_exact = std::max(worst_exact, (*exact - X).norm());
+    const auto noisy = triangulate(T1, T2, x1 + Eigen::Vector2d(noise(rng), noise(rng)),
+                                   x2 + Eigen::Vector2d(noise(rng), noise(rng)));
+    ASSERT_TRUE(noisy.has_value());
+    total_noisy += (*noisy - X).norm() / X.z();
+  }
+  EXPECT_LT(worst_exact, 1e-9);
+  EXPECT_LT(total_noisy / count, 0.02);  // depth error from 0.5 px noise over a 0.3 m baseline
+  // A camera turned round sees the point behind it: no triangulation.
+  const SE3 backwards = se3_from_translation_quaternion(
+      {0.3, 0.0, 0.0}, Eigen::Quaterniond(Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY())));
+  const Eigen::Vector3d ahead(0.1, 0.0, 3.0), seen_back = backwards * ahead;
+  EXPECT_FALSE(triangulate(T1, backwards, ahead.head<2>() / ahead.z(), seen_back.head<2>() / seen_back.z()));
+  EXPECT_GT(parallax_cosine(T1, T2, Eigen::Vector3d(0, 0, 100)), 0.99999);
+}
+
+}  // namespace
+}  // namespace sp
