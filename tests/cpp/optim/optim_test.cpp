@@ -3,6 +3,7 @@
 #include <random>
 
 #include "core/error.h"
+#include "optim/bundle_adjustment.h"
 #include "optim/pose_optimizer.h"
 #include "optim/reprojection.h"
 #include "optim/triangulation.h"
@@ -165,6 +166,55 @@ TEST(Triangulation, RecoversPointsWithinNoise) {
   const Eigen::Vector3d ahead(0.1, 0.0, 3.0), seen_back = backwards * ahead;
   EXPECT_FALSE(triangulate(T1, backwards, ahead.head<2>() / ahead.z(), seen_back.head<2>() / seen_back.z()));
   EXPECT_GT(parallax_cosine(T1, T2, Eigen::Vector3d(0, 0, 100)), 0.99999);
+}
+
+TEST(BundleAdjustment, PerturbedScenePullsBackToTheTruth) {
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> xy(-2.0, 2.0), z(3.0, 7.0);
+  std::normal_distribution<double> pixel_noise(0.0, 0.5), pose_noise(0.0, 0.02), point_noise(0.0, 0.05);
+  std::vector<SE3> truth;
+  for (int k = 0; k < 5; ++k) {
+    truth.push_back(se3_from_translation_quaternion(
+        {-0.15 * k, 0.02 * k, 0.0}, Eigen::Quaterniond(Eigen::AngleAxisd(0.03 * k, Eigen::Vector3d::UnitY()))));
+  }
+  std::vector<Eigen::Vector3d> points_truth, points_start;
+  std::vector<BaObservation> observations;
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Vector3d X(xy(rng), xy(rng), z(rng));
+    points_truth.push_back(X);
+    points_start.push_back(X + Eigen::Vector3d(point_noise(rng), point_noise(rng), point_noise(rng)));
+    for (std::size_t k = 0; k < truth.size(); ++k) {
+      double predicted[3];
+      project(kModel, truth[k] * X, 3, predicted, nullptr);
+      const bool stereo = i % 2 == 0;
+      Measurement m{{predicted[0] + pixel_noise(rng), predicted[1] + pixel_noise(rng)},
+                    stereo ? predicted[2] + pixel_noise(rng) : -1.0, 1.0};
+      if (i % 37 == 0 && k == 3) m.uv += Eigen::Vector2d(40.0, -30.0);  // a few gross outliers
+      observations.push_back({k, static_cast<std::size_t>(i), m});
+    }
+  }
+  std::vector<BaPose> poses;
+  for (std::size_t k = 0; k < truth.size(); ++k) {
+    const SE3 noisy = se3_exp((Eigen::Matrix<double, 6, 1>() << pose_noise(rng), pose_noise(rng), pose_noise(rng),
+                               pose_noise(rng), pose_noise(rng), pose_noise(rng)).finished()) * truth[k];
+    poses.push_back({k < 2 ? truth[k] : noisy, k < 2});  // two fixed keyframes anchor the gauge
+  }
+  const BaResult result = bundle_adjust(poses, points_start, observations, kModel);
+  for (std::size_t k = 2; k < truth.size(); ++k) {
+    EXPECT_LT((result.poses[k].translation() - truth[k].translation()).norm(), 0.01) << k;
+  }
+  double before = 0.0, after = 0.0;
+  for (std::size_t i = 0; i < points_truth.size(); ++i) {
+    before += (points_start[i] - points_truth[i]).norm();
+    after += (result.points[i] - points_truth[i]).norm();
+  }
+  // Points end at the triangulation noise of 0.5 px over these baselines (~4 cm at 3-7 m), from
+  // 5 cm per axis of perturbation.
+  EXPECT_LT(after, 0.6 * before);
+  int flagged = 0;
+  for (std::size_t i = 0; i < observations.size(); ++i) flagged += result.outlier[i] ? 1 : 0;
+  EXPECT_GE(flagged, 6);
+  EXPECT_LE(flagged, 30);
 }
 
 }  // namespace

@@ -1,0 +1,3 @@
+stillpoint_add_library(map
+  SOURCES map.cpp
+  PUBLIC_DEPS stillpoint::core stillpoint::feature opencv_core)

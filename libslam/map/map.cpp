@@ -1,0 +1,183 @@
+#include "map/map.h"
+
+
+#include <algorithm>
+
+#include "core/error.h"
+
+namespace sp {
+
+Id Map::add_keyframe(KeyFrame keyframe) {
+  keyframe.id = next_keyframe_++;
+  if (keyframe.points.size() != keyframe.features.size()) keyframe.points.assign(keyframe.features.size(), kNoId);
+  const Id id = keyframe.id;
+  keyframes_.emplace(id, std::move(keyframe));
+  return id;
+}
+
+Id Map::add_point(MapPoint point) {
+  point.id = next_point_++;
+  const Id id = point.id;
+  points_.emplace(id, std::move(point));
+  return id;
+}
+
+KeyFrame* Map::keyframe(Id id) {
+  const auto it = keyframes_.find(id);
+  return it == keyframes_.end() ? nullptr : &it->second;
+}
+MapPoint* Map::point(Id id) {
+  const auto it = points_.find(id);
+  return it == points_.end() ? nullptr : &it->second;
+}
+const KeyFrame* Map::keyframe(Id id) const {
+  const auto it = keyframes_.find(id);
+  return it == keyframes_.end() ? nullptr : &it->second;
+}
+const MapPoint* Map::point(Id id) const {
+  const auto it = points_.find(id);
+  return it == points_.end() ? nullptr : &it->second;
+}
+
+void Map::add_observation(Id point_id, Id keyframe_id, int keypoint) {
+  MapPoint* p = point(point_id);
+  KeyFrame* k = keyframe(keyframe_id);
+  if (!p || !k) throw Error("add_observation: unknown point or keyframe");
+  k->points.at(static_cast<std::size_t>(keypoint)) = point_id;
+  p->observations[keyframe_id] = keypoint;
+}
+
+void Map::erase_point(Id point_id) {
+  MapPoint* p = point(point_id);
+  if (!p) return;
+  for (const auto& [keyframe_id, keypoint] : p->observations) {
+    if (KeyFrame* k = keyframe(keyframe_id)) k->points[static_cast<std::size_t>(keypoint)] = kNoId;
+  }
+  points_.erase(point_id);
+}
+
+void Map::replace_point(Id from, Id into) {
+  if (from == into) return;
+  MapPoint* a = point(from);
+  MapPoint* b = point(into);
+  if (!a || !b) return;
+  for (const auto& [keyframe_id, keypoint] : a->observations) {
+    KeyFrame* k = keyframe(keyframe_id);
+    if (!k) continue;
+    if (b->observations.count(keyframe_id)) {
+      k->points[static_cast<std::size_t>(keypoint)] = kNoId;  // already seen through another keypoint
+    } else {
+      k->points[static_cast<std::size_t>(keypoint)] = into;
+      b->observations[keyframe_id] = keypoint;
+    }
+  }
+  b->visible += a->visible;
+  b->found += a->found;
+  points_.erase(from);
+}
+
+void Map::update_connections(Id keyframe_id) {
+  KeyFrame* k = keyframe(keyframe_id);
+  if (!k) return;
+  std::map<Id, int> shared;
+  for (Id point_id : k->points) {
+    const MapPoint* p = point_id == kNoId ? nullptr : point(point_id);
+    if (!p) continue;
+    for (const auto& entry : p->observations) {
+      if (entry.first != keyframe_id) ++shared[entry.first];
+    }
+  }
+  // Drop old edges, then add the ones over the threshold (or the strongest one, so every
+  // keyframe stays connected).
+  for (const auto& [other, weight] : k->covisible) {
+    if (KeyFrame* o = keyframe(other)) o->covisible.erase(keyframe_id);
+  }
+  k->covisible.clear();
+  Id best = kNoId;
+  int best_weight = 0;
+  for (const auto& [other, weight] : shared) {
+    if (weight > best_weight) {
+      best = other;
+      best_weight = weight;
+    }
+    if (weight >= kCovisibilityEdge) {
+      k->covisible[other] = weight;
+      keyframe(other)->covisible[keyframe_id] = weight;
+    }
+  }
+  if (k->covisible.empty() && best != kNoId) {
+    k->covisible[best] = best_weight;
+    keyframe(best)->covisible[keyframe_id] = best_weight;
+  }
+  if (k->parent == kNoId && best != kNoId && best < keyframe_id) k->parent = best;
+}
+
+void Map::erase_keyframe(Id keyframe_id) {
+  KeyFrame* k = keyframe(keyframe_id);
+  if (!k) return;
+  for (std::size_t i = 0; i < k->points.size(); ++i) {
+    MapPoint* p = k->points[i] == kNoId ? nullptr : point(k->points[i]);
+    if (!p) continue;
+    p->observations.erase(keyframe_id);
+  }
+  for (const auto& [other, weight] : k->covisible) {
+    if (KeyFrame* o = keyframe(other)) o->covisible.erase(keyframe_id);
+  }
+  const Id parent = k->parent;
+  for (auto& [id, other] : keyframes_) {
+    if (other.parent == keyframe_id) other.parent = parent;
+  }
+  keyframes_.erase(keyframe_id);
+}
+
+void Map::update_point_statistics(Id point_id, const std::vector<double>& scales) {
+  MapPoint* p = point(point_id);
+  if (!p || p->observations.empty()) return;
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  std::vector<const unsigned char*> descriptors;
+  for (const auto& [keyframe_id, keypoint] : p->observations) {
+    const KeyFrame* k = keyframe(keyframe_id);
+    if (!k) continue;
+    normal += (p->position - k->centre()).normalized();
+    descriptors.push_back(k->features.descriptors.ptr(keypoint));
+  }
+  if (normal.norm() > 0) p->normal = normal.normalized();
+  const KeyFrame* reference = keyframe(p->observations.begin()->first);
+  if (reference) {
+    const int level = reference->features.keypoints[static_cast<std::size_t>(p->observations.begin()->second)].octave;
+    const double distance = (p->position - reference->centre()).norm();
+    p->reference_level = level;
+    p->reference_distance = distance;
+    p->max_distance = distance * scales[static_cast<std::size_t>(level)];
+    p->min_distance = p->max_distance / scales.back();
+  }
+  // The descriptor with the least median distance to the others.
+  std::size_t best = 0;
+  int best_median = INT32_MAX;
+  for (std::size_t i = 0; i < descriptors.size(); ++i) {
+    std::vector<int> distances;
+    for (std::size_t j = 0; j < descriptors.size(); ++j) {
+      if (i != j) distances.push_back(descriptor_distance(descriptors[i], descriptors[j]));
+    }
+    if (distances.empty()) break;
+    std::nth_element(distances.begin(), distances.begin() + distances.size() / 2, distances.end());
+    if (distances[distances.size() / 2] < best_median) {
+      best_median = distances[distances.size() / 2];
+      best = i;
+    }
+  }
+  p->descriptor = cv::Mat(1, OrbExtractor::kDescriptorBytes, CV_8UC1, const_cast<unsigned char*>(descriptors[best])).clone();
+}
+
+std::vector<Id> Map::best_covisible(Id id, std::size_t count) const {
+  const KeyFrame* k = keyframe(id);
+  if (!k) return {};
+  std::vector<std::pair<int, Id>> edges;
+  for (const auto& [other, weight] : k->covisible) edges.emplace_back(-weight, other);
+  std::sort(edges.begin(), edges.end());
+  std::vector<Id> out;
+  for (std::size_t i = 0; i < edges.size() && i < count; ++i) out.push_back(edges[i].second);
+  return out;
+}
+
+}  // namespace sp

@@ -1,0 +1,108 @@
+#pragma once
+// The map: keyframes and map points, owned here and nowhere else, referred to by integer ids.
+//
+// Ownership is settled in one place: the Map holds every KeyFrame and MapPoint by value in
+// id-ordered containers (std::map), and every cross-reference (a keyframe's map points, a point's
+// observations, covisibility edges, the spanning tree) is an id. Iteration is therefore in id
+// order and runs repeat exactly; a culled entity is erased once and its memory is freed.
+// Thread use: the tracking thread reads while local mapping writes; both go through the Map's
+// shared mutex, held only for the short copy-in / write-back steps (see system/), never while
+// optimising.
+#include <Eigen/Core>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <opencv2/core.hpp>
+#include <set>
+#include <shared_mutex>
+#include <vector>
+
+#include "core/se3.h"
+#include "core/timestamp.h"
+#include "feature/measurements.h"
+#include "feature/orb_extractor.h"
+
+namespace sp {
+
+using Id = std::int64_t;
+inline constexpr Id kNoId = -1;
+
+struct MapPoint {
+  Id id = kNoId;
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // X_w [m]
+  cv::Mat descriptor;                                   // 1 x 32 bytes, the most central of its views
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();    // mean viewing direction (unit)
+  double min_distance = 0.0, max_distance = 0.0;        // scale-invariance range [m]
+  int reference_level = 0;                              // level in the keyframe that created it
+  double reference_distance = 1.0;                      // its distance from that keyframe
+  std::map<Id, int> observations;                       // keyframe id -> keypoint index
+  Id first_keyframe = kNoId;
+  int visible = 1;  // frames in whose view the point was
+  int found = 1;    // frames in which it was matched
+  double found_ratio() const { return static_cast<double>(found) / std::max(visible, 1); }
+};
+
+struct KeyFrame {
+  Id id = kNoId;
+  std::size_t frame_index = 0;
+  Timestamp stamp;
+  SE3 T_cw = SE3::Identity();
+  FeatureSet features;
+  DepthMeasurements depth;
+  std::vector<Id> points;      // per keypoint: the map point it observes, or kNoId
+  std::map<Id, int> covisible;  // keyframe id -> shared map points (only >= the edge threshold)
+  Id parent = kNoId;           // spanning tree
+  Eigen::Vector3d centre() const { return T_cw.inverse().translation(); }
+};
+
+class Map {
+ public:
+  static constexpr int kCovisibilityEdge = 15;  // shared points for a covisibility edge
+
+  Id add_keyframe(KeyFrame keyframe);  // assigns the id
+  Id add_point(MapPoint point);        // assigns the id
+  void add_observation(Id point, Id keyframe, int keypoint);
+  void erase_point(Id point);
+  void erase_keyframe(Id keyframe);  // reassigns its children in the spanning tree
+  // Recomputes the covisibility edges of `keyframe` (both directions) and its parent.
+  void update_connections(Id keyframe);
+  // Merges `from` into `into` (same physical point seen twice).
+  void replace_point(Id from, Id into);
+  // Distances, normal and descriptor from the observations.
+  void update_point_statistics(Id point, const std::vector<double>& scales);
+
+  KeyFrame* keyframe(Id id);
+  MapPoint* point(Id id);
+  const KeyFrame* keyframe(Id id) const;
+  const MapPoint* point(Id id) const;
+  const std::map<Id, KeyFrame>& keyframes() const { return keyframes_; }
+  const std::map<Id, MapPoint>& points() const { return points_; }
+  // The `count` keyframes sharing most points with `id`, best first (ties by id).
+  std::vector<Id> best_covisible(Id id, std::size_t count) const;
+
+  std::shared_mutex& mutex() const { return mutex_; }
+
+ private:
+  std::map<Id, KeyFrame> keyframes_;
+  std::map<Id, MapPoint> points_;
+  Id next_keyframe_ = 0;
+  Id next_point_ = 0;
+  mutable std::shared_mutex mutex_;
+};
+
+// Several maps, one active: when tracking is lost for good a new map starts, so a run never dies
+// on tracking loss (merging maps arrives with loop closing).
+class Atlas {
+ public:
+  Atlas() { maps_.emplace_back(); }
+  Map& active() { return maps_.back(); }
+  const Map& active() const { return maps_.back(); }
+  std::size_t size() const { return maps_.size(); }
+  const std::deque<Map>& maps() const { return maps_; }
+  Map& start_new_map() { return maps_.emplace_back(); }
+
+ private:
+  std::deque<Map> maps_;  // a deque never moves its elements (a Map holds a mutex)
+};
+
+}  // namespace sp

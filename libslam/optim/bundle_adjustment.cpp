@@ -1,0 +1,83 @@
+#include "optim/bundle_adjustment.h"
+
+#include <ceres/ceres.h>
+
+#include <cmath>
+
+namespace sp {
+
+namespace {
+
+double squared(const ProjectionModel& model, const BaObservation& o, const double* pose, const double* point) {
+  const double* parameters[2] = {pose, point};
+  double r[3];
+  if (o.measurement.stereo()) {
+    if (!StereoResidual(model, o.measurement).Evaluate(parameters, r, nullptr)) return INFINITY;
+    return r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+  }
+  if (!MonoResidual(model, o.measurement).Evaluate(parameters, r, nullptr)) return INFINITY;
+  return r[0] * r[0] + r[1] * r[1];
+}
+
+void solve(std::vector<PoseBlock>& poses, std::vector<Eigen::Vector3d>& points, const std::vector<BaPose>& input,
+           const std::vector<BaObservation>& observations, const std::vector<bool>& outlier,
+           const ProjectionModel& model, int iterations, bool robust, const BaOptions& options) {
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  Se3Manifold manifold;
+  for (std::size_t i = 0; i < observations.size(); ++i) {
+    if (outlier[i]) continue;
+    const BaObservation& o = observations[i];
+    const double threshold = o.measurement.stereo() ? options.chi2_stereo : options.chi2_mono;
+    ceres::LossFunction* loss = robust ? new ceres::HuberLoss(std::sqrt(threshold)) : nullptr;
+    ceres::CostFunction* cost = o.measurement.stereo()
+                                    ? static_cast<ceres::CostFunction*>(new StereoResidual(model, o.measurement))
+                                    : new MonoResidual(model, o.measurement);
+    problem.AddResidualBlock(cost, loss, poses[o.pose].data(), points[o.point].data());
+  }
+  for (std::size_t p = 0; p < poses.size(); ++p) {
+    if (!problem.HasParameterBlock(poses[p].data())) continue;
+    problem.SetManifold(poses[p].data(), &manifold);
+    if (input[p].fixed) problem.SetParameterBlockConstant(poses[p].data());
+  }
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::SPARSE_SCHUR;
+  solver.max_num_iterations = iterations;
+  solver.num_threads = 1;
+  solver.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &problem, &summary);
+}
+
+}  // namespace
+
+BaResult bundle_adjust(const std::vector<BaPose>& input, const std::vector<Eigen::Vector3d>& input_points,
+                       const std::vector<BaObservation>& observations, const ProjectionModel& model,
+                       const BaOptions& options) {
+  std::vector<PoseBlock> poses;
+  for (const BaPose& p : input) poses.push_back(pose_to_block(p.T_cw));
+  std::vector<Eigen::Vector3d> points = input_points;
+  std::vector<bool> outlier(observations.size(), false);
+  if (!observations.empty()) {
+    solve(poses, points, input, observations, outlier, model, options.first_iterations, true, options);
+    for (std::size_t i = 0; i < observations.size(); ++i) {
+      const BaObservation& o = observations[i];
+      const double threshold = o.measurement.stereo() ? options.chi2_stereo : options.chi2_mono;
+      outlier[i] = squared(model, o, poses[o.pose].data(), points[o.point].data()) > threshold;
+    }
+    solve(poses, points, input, observations, outlier, model, options.second_iterations, false, options);
+    for (std::size_t i = 0; i < observations.size(); ++i) {
+      const BaObservation& o = observations[i];
+      const double threshold = o.measurement.stereo() ? options.chi2_stereo : options.chi2_mono;
+      outlier[i] = outlier[i] || squared(model, o, poses[o.pose].data(), points[o.point].data()) > threshold;
+    }
+  }
+  BaResult result;
+  for (const PoseBlock& p : poses) result.poses.push_back(block_to_pose(p.data()));
+  result.points = std::move(points);
+  result.outlier = std::move(outlier);
+  return result;
+}
+
+}  // namespace sp
