@@ -3,13 +3,16 @@
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cstdint>
+#include <cstdio>
 #include <iostream>
 #include <opencv2/core/version.hpp>
 
 #include "core/error.h"
 #include "system/config.h"
 #include "system/dataset_check.h"
+#include "system/slam_system.h"
 
 #ifndef STILLPOINT_VERSION
 #define STILLPOINT_VERSION "unknown"
@@ -66,9 +69,20 @@ int run(const Arguments& args) {
   check_options.start_frame = args.start_frame;
   check_options.max_frames = args.max_frames;
   if (!args.dry_run) {
-    throw sp::Error(
-        "full SLAM runs are not available in this build yet (tracking and mapping land with the "
-        "SLAM core); use --dry-run to validate a config and dataset");
+    sp::RunOptions run_options;
+    run_options.out = args.out;
+    run_options.association_file = args.association;
+    run_options.sequential = args.sequential;
+    run_options.start_frame = args.start_frame;
+    run_options.max_frames = args.max_frames;
+    run_options.version = STILLPOINT_VERSION;
+    run_options.config_text = sp::config_to_yaml(config);
+    const sp::RunSummary summary = sp::run_slam(config, args.dataset, run_options);
+    std::printf("frames %zu, tracked %zu, keyframes %zu, points %zu, maps %zu, losses %zu, %.1f s (%.1f fps)\n",
+                summary.frames, summary.tracked, summary.keyframes, summary.points, summary.maps, summary.losses,
+                summary.seconds, summary.frames / std::max(summary.seconds, 1e-9));
+    std::printf("outputs in %s\n", args.out.c_str());
+    return 0;
   }
   const sp::DatasetSummary summary = sp::check_dataset(config, args.dataset, check_options);
   for (const std::string& problem : summary.problems) spdlog::warn("skipped: {}", problem);

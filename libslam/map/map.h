@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <deque>
 #include <map>
+#include <mutex>
 #include <opencv2/core.hpp>
 #include <set>
 #include <shared_mutex>
@@ -92,17 +93,34 @@ class Map {
 
 // Several maps, one active: when tracking is lost for good a new map starts, so a run never dies
 // on tracking loss (merging maps arrives with loop closing).
+// The list of maps is guarded by the atlas's own mutex (tracking may start a map while local
+// mapping works on an older one); a Map's contents by the map's mutex. References to maps stay
+// valid: a deque never moves its elements.
 class Atlas {
  public:
   Atlas() { maps_.emplace_back(); }
-  Map& active() { return maps_.back(); }
-  const Map& active() const { return maps_.back(); }
-  std::size_t size() const { return maps_.size(); }
+  Map& active() {
+    std::lock_guard lock(mutex_);
+    return maps_.back();
+  }
+  Map& map(std::size_t index) {
+    std::lock_guard lock(mutex_);
+    return maps_.at(index);
+  }
+  std::size_t size() const {
+    std::lock_guard lock(mutex_);
+    return maps_.size();
+  }
+  Map& start_new_map() {
+    std::lock_guard lock(mutex_);
+    return maps_.emplace_back();
+  }
+  // Only when no other thread runs (outputs, tests).
   const std::deque<Map>& maps() const { return maps_; }
-  Map& start_new_map() { return maps_.emplace_back(); }
 
  private:
-  std::deque<Map> maps_;  // a deque never moves its elements (a Map holds a mutex)
+  std::deque<Map> maps_;
+  mutable std::mutex mutex_;
 };
 
 }  // namespace sp

@@ -1,7 +1,7 @@
 #pragma once
 // The whole run configuration: one YAML file with one section per module. Sections not listed
-// here (tracking, mapping, loop, output) arrive with the modules that own them; until then such a
-// key is reported as unknown, like any other.
+// here (loop, output) arrive with the modules that own them; until then such a key is reported as
+// unknown, like any other.
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -10,6 +10,8 @@
 #include "dynamic/dynamic_options.h"
 #include "feature/orb_options.h"
 #include "io/dataset_options.h"
+#include "mapping/local_mapper.h"
+#include "tracking/tracking_options.h"
 
 namespace sp {
 
@@ -18,6 +20,8 @@ struct SlamConfig {
   CameraOptions camera;
   OrbOptions orb;
   DynamicOptions dynamic;
+  TrackingOptions tracking;
+  MappingOptions mapping;
 
   template <class V>
   void visit(V& v) {
@@ -25,6 +29,8 @@ struct SlamConfig {
     v.section("camera", camera, "camera model, depth and stereo geometry");
     v.section("orb", orb, "ORB feature extraction");
     v.section("dynamic", dynamic, "masking of dynamic objects");
+    v.section("tracking", tracking, "frame tracking and keyframe decisions");
+    v.section("mapping", mapping, "local mapping: culling, triangulation, local BA");
   }
   void check(Issues&, const std::string&) const {}
 };

@@ -1,0 +1,253 @@
+#include "mapping/local_mapper.h"
+
+#include <algorithm>
+#include <cmath>
+#include <mutex>
+#include <set>
+
+#include "core/error.h"
+#include "feature/matcher.h"
+#include "optim/bundle_adjustment.h"
+#include "optim/pose_optimizer.h"
+#include "optim/triangulation.h"
+
+namespace sp {
+
+namespace {
+constexpr Id kSurvivedAfter = 3;   // a recent point that lived this many keyframes is no longer recent
+constexpr Id kJudgeAfter = 2;      // ... and is judged by its observations after this many
+constexpr double kScaleConsistency = 1.5;  // distance ratio vs level-scale ratio tolerance (x scale factor)
+}  // namespace
+
+LocalMapper::LocalMapper(const MappingOptions& options, const ProjectionModel& model, const PinholeCamera& camera,
+                         std::vector<double> scales)
+    : options_(options), model_(model), camera_(camera), scales_(std::move(scales)) {
+  if (scales_.empty()) throw Error("local mapping needs the pyramid scales");
+}
+
+MappingStats LocalMapper::process(Id keyframe, Map& map) {
+  MappingStats stats;
+  {
+    std::unique_lock lock(map.mutex());
+    const KeyFrame* k = map.keyframe(keyframe);
+    if (!k) return stats;
+    for (Id id : k->points) {
+      const MapPoint* p = id == kNoId ? nullptr : map.point(id);
+      if (p && p->first_keyframe == keyframe) recent_points_.push_back(id);
+    }
+    stats.culled_points = cull_points(keyframe, map);
+    stats.new_points = triangulate(keyframe, map);
+    map.update_connections(keyframe);
+  }
+  stats.ba_outliers = local_ba(keyframe, map);
+  {
+    std::unique_lock lock(map.mutex());
+    stats.culled_keyframes = cull_keyframes(keyframe, map);
+  }
+  return stats;
+}
+
+std::size_t LocalMapper::cull_points(Id keyframe, Map& map) {
+  std::size_t culled = 0;
+  std::vector<Id> keep;
+  for (Id id : recent_points_) {
+    const MapPoint* p = map.point(id);
+    if (!p) continue;
+    const Id age = keyframe - p->first_keyframe;
+    if (p->found_ratio() < options_.min_found_ratio ||
+        (age >= kJudgeAfter && static_cast<int>(p->observations.size()) < options_.min_observations)) {
+      map.erase_point(id);
+      ++culled;
+    } else if (age < kSurvivedAfter) {
+      keep.push_back(id);
+    }
+  }
+  recent_points_ = std::move(keep);
+  return culled;
+}
+
+std::size_t LocalMapper::triangulate(Id keyframe, Map& map) {
+  const KeyFrame* current = map.keyframe(keyframe);
+  std::size_t created = 0;
+  const double scale_factor = scales_.size() > 1 ? scales_[1] : 1.0;
+  auto unmatched = [](const KeyFrame& k) {
+    std::vector<int> rows;
+    for (std::size_t i = 0; i < k.points.size(); ++i) {
+      if (k.points[i] == kNoId) rows.push_back(static_cast<int>(i));
+    }
+    return rows;
+  };
+  auto normalised = [&](const KeyFrame& k, int i) {
+    const Eigen::Vector2d& uv = k.features.undistorted[static_cast<std::size_t>(i)];
+    return Eigen::Vector2d((uv.x() - model_.cx) / model_.fx, (uv.y() - model_.cy) / model_.fy);
+  };
+  auto reprojects = [&](const KeyFrame& k, int i, const Eigen::Vector3d& X) {
+    const Eigen::Vector3d p = k.T_cw * X;
+    if (p.z() <= 0) return false;
+    const double sigma = scales_[static_cast<std::size_t>(k.features.keypoints[static_cast<std::size_t>(i)].octave)];
+    const Eigen::Vector2d error = camera_.project_undistorted(p) - k.features.undistorted[static_cast<std::size_t>(i)];
+    return error.squaredNorm() <= kChi2Mono95 * sigma * sigma;
+  };
+  for (Id neighbour : map.best_covisible(keyframe, static_cast<std::size_t>(options_.triangulation_neighbours))) {
+    current = map.keyframe(keyframe);
+    const KeyFrame* other = map.keyframe(neighbour);
+    if (!current || !other) continue;
+    const std::vector<int> rows_a = unmatched(*current), rows_b = unmatched(*other);
+    if (rows_a.empty() || rows_b.empty()) continue;
+    cv::Mat a(static_cast<int>(rows_a.size()), OrbExtractor::kDescriptorBytes, CV_8UC1);
+    cv::Mat b(static_cast<int>(rows_b.size()), OrbExtractor::kDescriptorBytes, CV_8UC1);
+    for (std::size_t r = 0; r < rows_a.size(); ++r) current->features.descriptors.row(rows_a[r]).copyTo(a.row(static_cast<int>(r)));
+    for (std::size_t r = 0; r < rows_b.size(); ++r) other->features.descriptors.row(rows_b[r]).copyTo(b.row(static_cast<int>(r)));
+    std::vector<std::pair<int, int>> pairs;
+    for (const Match& m : match_ratio(a, b, options_.triangulation_ratio, kStrictDistance)) {
+      pairs.emplace_back(rows_a[static_cast<std::size_t>(m.query)], rows_b[static_cast<std::size_t>(m.train)]);
+    }
+    for (const auto& [i, j] : pairs) {
+      current = map.keyframe(keyframe);
+      other = map.keyframe(neighbour);
+      if (current->points[static_cast<std::size_t>(i)] != kNoId || other->points[static_cast<std::size_t>(j)] != kNoId) continue;
+      const auto X = sp::triangulate(current->T_cw, other->T_cw, normalised(*current, i), normalised(*other, j));
+      if (!X) continue;
+      if (parallax_cosine(current->T_cw, other->T_cw, *X) > options_.max_parallax_cosine) continue;
+      if (!reprojects(*current, i, *X) || !reprojects(*other, j, *X)) continue;
+      const double d1 = (*X - current->centre()).norm(), d2 = (*X - other->centre()).norm();
+      const double level_ratio = scales_[static_cast<std::size_t>(current->features.keypoints[static_cast<std::size_t>(i)].octave)] /
+                                 scales_[static_cast<std::size_t>(other->features.keypoints[static_cast<std::size_t>(j)].octave)];
+      const double distance_ratio = d2 / d1;
+      if (distance_ratio * kScaleConsistency * scale_factor < level_ratio ||
+          distance_ratio > level_ratio * kScaleConsistency * scale_factor) {
+        continue;
+      }
+      MapPoint point;
+      point.position = *X;
+      point.first_keyframe = keyframe;
+      const Id id = map.add_point(std::move(point));
+      map.add_observation(id, keyframe, i);
+      map.add_observation(id, neighbour, j);
+      map.update_point_statistics(id, scales_);
+      recent_points_.push_back(id);
+      ++created;
+    }
+  }
+  return created;
+}
+
+std::size_t LocalMapper::local_ba(Id keyframe, Map& map) {
+  std::vector<Id> local_ids, fixed_ids, point_ids;
+  std::vector<BaPose> poses;
+  std::vector<Eigen::Vector3d> points;
+  std::vector<BaObservation> observations;
+  std::vector<std::pair<Id, Id>> observation_keys;  // (point, keyframe)
+  {
+    std::shared_lock lock(map.mutex());
+    if (!map.keyframe(keyframe)) return 0;
+    local_ids.push_back(keyframe);
+    for (Id other : map.best_covisible(keyframe, static_cast<std::size_t>(options_.ba_window - 1))) local_ids.push_back(other);
+    std::sort(local_ids.begin(), local_ids.end());
+    std::set<Id> point_set;
+    for (Id id : local_ids) {
+      for (Id p : map.keyframe(id)->points) {
+        if (p != kNoId && map.point(p)) point_set.insert(p);
+      }
+    }
+    point_ids.assign(point_set.begin(), point_set.end());
+    std::set<Id> fixed_set;
+    for (Id p : point_ids) {
+      for (const auto& observation : map.point(p)->observations) {
+        if (!std::binary_search(local_ids.begin(), local_ids.end(), observation.first)) fixed_set.insert(observation.first);
+      }
+    }
+    fixed_ids.assign(fixed_set.begin(), fixed_set.end());
+    const Id first = map.keyframes().begin()->first;
+    std::map<Id, std::size_t> pose_index;
+    for (Id id : local_ids) {
+      pose_index[id] = poses.size();
+      poses.push_back({map.keyframe(id)->T_cw, id == first});
+    }
+    for (Id id : fixed_ids) {
+      pose_index[id] = poses.size();
+      poses.push_back({map.keyframe(id)->T_cw, true});
+    }
+    if (fixed_ids.empty() && !poses.front().fixed) poses.front().fixed = true;  // anchor the gauge
+    for (std::size_t n = 0; n < point_ids.size(); ++n) {
+      const MapPoint* p = map.point(point_ids[n]);
+      points.push_back(p->position);
+      for (const auto& [kf, keypoint] : p->observations) {
+        const KeyFrame* k = map.keyframe(kf);
+        if (!k) continue;
+        Measurement m;
+        m.uv = k->features.undistorted[static_cast<std::size_t>(keypoint)];
+        m.right_u = k->depth.has(static_cast<std::size_t>(keypoint)) ? k->depth.right_u[static_cast<std::size_t>(keypoint)] : -1.0;
+        m.sigma = scales_[static_cast<std::size_t>(k->features.keypoints[static_cast<std::size_t>(keypoint)].octave)];
+        observations.push_back({pose_index[kf], n, m});
+        observation_keys.emplace_back(point_ids[n], kf);
+      }
+    }
+  }
+  if (observations.empty()) return 0;
+  const BaResult result = bundle_adjust(poses, points, observations, model_);
+  std::unique_lock lock(map.mutex());
+  for (std::size_t i = 0; i < local_ids.size(); ++i) {
+    if (KeyFrame* k = map.keyframe(local_ids[i]); k && !poses[i].fixed) k->T_cw = result.poses[i];
+  }
+  std::size_t outliers = 0;
+  for (std::size_t o = 0; o < observations.size(); ++o) {
+    if (!result.outlier[o]) continue;
+    const auto [point_id, kf] = observation_keys[o];
+    MapPoint* p = map.point(point_id);
+    KeyFrame* k = map.keyframe(kf);
+    if (!p || !k) continue;
+    const auto it = p->observations.find(kf);
+    if (it == p->observations.end()) continue;
+    k->points[static_cast<std::size_t>(it->second)] = kNoId;
+    p->observations.erase(it);
+    ++outliers;
+  }
+  for (std::size_t n = 0; n < point_ids.size(); ++n) {
+    MapPoint* p = map.point(point_ids[n]);
+    if (!p) continue;
+    if (p->observations.empty()) {
+      map.erase_point(point_ids[n]);
+      continue;
+    }
+    p->position = result.points[n];
+    map.update_point_statistics(point_ids[n], scales_);
+  }
+  return outliers;
+}
+
+std::size_t LocalMapper::cull_keyframes(Id keyframe, Map& map) {
+  std::size_t culled = 0;
+  const Id first = map.keyframes().begin()->first;
+  for (Id candidate : map.best_covisible(keyframe, static_cast<std::size_t>(options_.ba_window))) {
+    if (candidate == first || candidate == keyframe) continue;
+    const KeyFrame* k = map.keyframe(candidate);
+    if (!k) continue;
+    std::size_t total = 0, redundant = 0;
+    for (std::size_t i = 0; i < k->points.size(); ++i) {
+      const MapPoint* p = k->points[i] == kNoId ? nullptr : map.point(k->points[i]);
+      if (!p) continue;
+      ++total;
+      const int level = k->features.keypoints[i].octave;
+      int observers = 0;
+      for (const auto& [other, keypoint] : p->observations) {
+        if (other == candidate) continue;
+        const KeyFrame* o = map.keyframe(other);
+        if (o && o->features.keypoints[static_cast<std::size_t>(keypoint)].octave <= level + 1) ++observers;
+      }
+      redundant += observers >= options_.redundant_observers ? 1 : 0;
+    }
+    if (total == 0 || redundant < options_.redundant_fraction * total) continue;
+    Id parent = k->parent;
+    if (!map.keyframe(parent)) {
+      const std::vector<Id> best = map.best_covisible(candidate, 1);
+      parent = best.empty() ? first : best.front();
+    }
+    retired_[candidate] = {parent, k->T_cw * map.keyframe(parent)->T_cw.inverse()};
+    map.erase_keyframe(candidate);
+    ++culled;
+  }
+  return culled;
+}
+
+}  // namespace sp

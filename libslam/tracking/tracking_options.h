@@ -1,0 +1,48 @@
+#pragma once
+// Options of the `tracking` config section: when tracking is trusted, and when a keyframe is made.
+#include <string>
+
+#include "core/options.h"
+
+namespace sp {
+
+struct TrackingOptions {
+  int init_min_points = 100;            // features with depth needed to start a map
+  double close_depth_baselines = 40.0;  // stereo: "close" points lie within this many baselines (ORB-SLAM's
+                                        // ThDepth); RGB-D depth is measured, so close = camera.depth_far
+  double motion_radius_px = 7.0;        // search radius for the motion-model prediction, per level scale
+  double local_map_radius_px = 3.0;     // search radius for local-map points, per level scale
+  int min_motion_matches = 20;          // fewer: fall back to the reference keyframe
+  int min_inliers = 30;                 // fewer after the local map: the frame is lost
+  int lost_after_frames = 30;           // recently lost this long (1 s at 30 Hz): start a new map
+  int local_keyframes = 10;             // covisible keyframes added to the local map per matched one
+  // Keyframe policy (ORB-SLAM's for stereo/RGB-D, named): a new keyframe when the frame tracks
+  // fewer than `keyframe_tracked_ratio` of the reference keyframe's points, or when it tracks fewer
+  // than `keyframe_close_tracked` close points while `keyframe_close_untracked` close features
+  // have no map point; and at the latest after `keyframe_max_frames` frames.
+  double keyframe_tracked_ratio = 0.75;
+  int keyframe_close_tracked = 100;
+  int keyframe_close_untracked = 70;
+  int keyframe_max_frames = 10;  // measured: 30 lost the simulated route's first sharp turn
+  int keyframe_new_points_min = 100;  // close points created with each keyframe (at least)
+
+  template <class V>
+  void visit(V& v) {
+    v("init_min_points", init_min_points, Spec("features with depth to start a map").range(10, 10000));
+    v("close_depth_baselines", close_depth_baselines, Spec("close-point depth in baselines").positive());
+    v("motion_radius_px", motion_radius_px, Spec("motion-model search radius [px per level scale]").positive());
+    v("local_map_radius_px", local_map_radius_px, Spec("local-map search radius [px per level scale]").positive());
+    v("min_motion_matches", min_motion_matches, Spec("matches to accept the motion model").range(3, 10000));
+    v("min_inliers", min_inliers, Spec("inliers to keep tracking").range(3, 10000));
+    v("lost_after_frames", lost_after_frames, Spec("frames recently lost before a new map").range(1, 100000));
+    v("local_keyframes", local_keyframes, Spec("covisible keyframes per matched keyframe").range(1, 100));
+    v("keyframe_tracked_ratio", keyframe_tracked_ratio, Spec("tracked share of the reference keyframe").range(0.0, 1.0));
+    v("keyframe_close_tracked", keyframe_close_tracked, Spec("close points tracked below which").range(0, 10000));
+    v("keyframe_close_untracked", keyframe_close_untracked, Spec("untracked close features above which").range(0, 10000));
+    v("keyframe_max_frames", keyframe_max_frames, Spec("frames between keyframes at most").range(1, 10000));
+    v("keyframe_new_points_min", keyframe_new_points_min, Spec("close points created per keyframe").range(0, 10000));
+  }
+  void check(Issues&, const std::string&) const {}
+};
+
+}  // namespace sp
