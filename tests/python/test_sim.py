@@ -113,6 +113,7 @@ def fronto_parallel_wall_scene(tmp_path: Path, distance: float) -> Path:
         "height": 1.5,
         "speed": 0.5,
         "sway_deg": 0.0,
+        "bob_m": 0.0,
     }
     path = tmp_path / "wall.yaml"
     path.write_text(yaml.safe_dump(scene))

@@ -38,7 +38,7 @@ KINECT_SIGMA_A, KINECT_SIGMA_B, KINECT_SIGMA_Z0 = 0.0012, 0.0019, 0.4
 EDGE_JUMP_M = 0.1  # with depth noise on, pixels next to a depth jump larger than this are missing
 LOW_LIGHT_AMBIENT = 0.12
 LOW_LIGHT_NOISE_SIGMA = 0.02
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: the route bobs vertically
 
 
 @dataclass(frozen=True)

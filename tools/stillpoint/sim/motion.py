@@ -2,7 +2,8 @@
 
 The camera drives like a robot: straight runs between waypoints and sharp turns on the spot at
 corners, each phase eased in and out (smoothstep), so position and orientation are smooth; a
-gentle sway of yaw and pitch while moving keeps the view from being perfectly planar. The route
+gentle sway of yaw and pitch and a small vertical bob keep the view and the path from being
+perfectly planar or straight (a straight-line ground truth makes SE(3) alignment degenerate). The route
 closes on its first waypoint and repeats, so long sequences loop back to the start.
 """
 
@@ -16,6 +17,7 @@ import numpy as np
 from stillpoint.sim.scene import Agent, Route
 
 SWAY_PERIOD_YAW_S = 4.0
+BOB_PERIOD_S = 2.2  # vertical bob of the camera (a rolling robot's or a carried camera's)
 SWAY_PERIOD_PITCH_S = 2.7
 PITCH_SWAY_FRACTION = 0.5
 
@@ -83,7 +85,8 @@ class CameraPath:
         pitch = PITCH_SWAY_FRACTION * sway * math.sin(2 * math.pi * t / SWAY_PERIOD_PITCH_S)
         pose = np.eye(4)
         pose[:3, :3] = camera_rotation(yaw, pitch)
-        pose[:3, 3] = (x, y, self.route.height)
+        z = self.route.height + self.route.bob_m * math.sin(2 * math.pi * t / BOB_PERIOD_S)
+        pose[:3, 3] = (x, y, z)
         return pose
 
 

@@ -58,6 +58,7 @@ class Route:
     speed: float  # [m/s] on straight runs
     turn_rate: float  # [deg/s] turning on the spot at corners
     sway_deg: float  # [deg] amplitude of the gentle yaw/pitch sway while moving
+    bob_m: float = 0.02  # [m] amplitude of the vertical bob
 
 
 @dataclass
@@ -217,6 +218,7 @@ def parse_scene(data: Any, source: Path | None = None) -> Scene:
         route_fields.number("speed", minimum=0.01),
         route_fields.number("turn_rate", 90.0, minimum=1.0),
         route_fields.number("sway_deg", 2.0, minimum=0.0),
+        route_fields.number("bob_m", 0.02, minimum=0.0),
     )
     route_fields.finish()
     ambient = top.number("ambient", 0.4, minimum=0.0)

@@ -44,3 +44,4 @@ route:
   speed: 0.5                   # [m/s] on straight runs
   turn_rate: 90.0              # [deg/s] at corners
   sway_deg: 2.0                # [deg] gentle yaw/pitch sway
+  bob_m: 0.02                  # [m] vertical bob (keeps the path from being a straight line)
