@@ -216,7 +216,8 @@ def test_route_loops_back_and_people_walk_and_pause():
     speeds = [
         np.linalg.norm(path.pose(t + 0.01)[:3, 3] - path.pose(t)[:3, 3]) / 0.01 for t in np.arange(0, 40, 0.5)
     ]
-    assert max(speeds) < 1.5 * scene.route.speed + 1e-6  # eased, no jumps
+    bob_speed = 2 * math.pi * scene.route.bob_m / 2.0  # the vertical bob adds a little
+    assert max(speeds) < 1.5 * scene.route.speed + bob_speed  # eased (smoothstep peaks at 1.5x), no jumps
     walker = scene.agents[0]
     walk = math.dist(*walker.path) / walker.speed
     assert agent_position(walker, walk + 0.5 * walker.pause - walker.start) == pytest.approx(walker.path[1])

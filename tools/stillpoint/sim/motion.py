@@ -71,6 +71,16 @@ class CameraPath:
             self.phases.append(Phase(clock, duration, "move", a, b, yaw, yaw))
             clock += duration
         self.duration = clock
+        # Sway and bob periods are stretched to divide the route's duration, so a looped route
+        # returns to exactly the same pose (position and orientation) at its start.
+        self.periods = {
+            name: self.duration / max(1, round(self.duration / period))
+            for name, period in (
+                ("yaw", SWAY_PERIOD_YAW_S),
+                ("pitch", SWAY_PERIOD_PITCH_S),
+                ("bob", BOB_PERIOD_S),
+            )
+        }
 
     def pose(self, t: float) -> np.ndarray:
         """T_wc (4x4) at time t [s]; the route repeats after `duration`."""
@@ -81,11 +91,11 @@ class CameraPath:
         y = phase.origin[1] + (phase.target[1] - phase.origin[1]) * progress
         yaw = phase.yaw_from + (phase.yaw_to - phase.yaw_from) * progress
         sway = math.radians(self.route.sway_deg)
-        yaw += sway * math.sin(2 * math.pi * t / SWAY_PERIOD_YAW_S)
-        pitch = PITCH_SWAY_FRACTION * sway * math.sin(2 * math.pi * t / SWAY_PERIOD_PITCH_S)
+        yaw += sway * math.sin(2 * math.pi * t / self.periods["yaw"])
+        pitch = PITCH_SWAY_FRACTION * sway * math.sin(2 * math.pi * t / self.periods["pitch"])
         pose = np.eye(4)
         pose[:3, :3] = camera_rotation(yaw, pitch)
-        z = self.route.height + self.route.bob_m * math.sin(2 * math.pi * t / BOB_PERIOD_S)
+        z = self.route.height + self.route.bob_m * math.sin(2 * math.pi * t / self.periods["bob"])
         pose[:3, 3] = (x, y, z)
         return pose
 
