@@ -1,0 +1,191 @@
+"""End-to-end: stillpoint-slam on generated sequences (exact ground truth) and on the real ones."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from stillpoint.cli.eval import EvalRequest, run_evaluation
+from stillpoint.core.evaluation import EvalOptions
+from stillpoint.sim.generate import SimRequest, generate
+
+ROOT = Path(__file__).resolve().parents[2]
+# Thresholds are the measured values (docs/BENCHMARKS.md) with margin: RGB-D 5.4 mm, stereo 6.0 mm
+# on these 150 frames; fr1/rpy 100 frames 28.6 mm; EuRoC micro 0.68 mm.
+SIM_RGBD_ATE_M = 0.012
+SIM_STEREO_ATE_M = 0.015
+TUM_FR1_ATE_M = 0.040
+EUROC_ATE_M = 0.005
+
+
+def slam(binary: Path, config: Path, dataset: Path, out: Path, *extra: str) -> subprocess.CompletedProcess:
+    result = subprocess.run(
+        [
+            str(binary),
+            "--config",
+            str(config),
+            "--dataset",
+            str(dataset),
+            "--out",
+            str(out),
+            "--sequential",
+            *extra,
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=ROOT,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    return result
+
+
+def ate(groundtruth: Path, estimate: Path, frames: Path | None = None):
+    evaluation, record = run_evaluation(
+        EvalRequest(groundtruth, estimate, options=EvalOptions(), frames=frames, allow_duplicates=True)
+    )
+    return evaluation.metrics["ape_trans"].stats["rmse"], record
+
+
+@pytest.fixture(scope="module")
+def sim_rgbd(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("e2e") / "ideal_rgbd"
+    generate(SimRequest(out, "ideal", "tum", frames=150))
+    return out
+
+
+@pytest.fixture(scope="module")
+def sim_stereo(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("e2e") / "ideal_stereo"
+    generate(SimRequest(out, "ideal", "tum", frames=150, stereo=True))
+    return out
+
+
+def test_simulated_rgbd_tracks_every_frame_within_the_ate_threshold(binary, sim_rgbd, tmp_path):
+    out = tmp_path / "run"
+    slam(binary, sim_rgbd / "camera.yaml", sim_rgbd, out)
+    rmse, record = ate(sim_rgbd / "groundtruth.txt", out / "CameraTrajectory.txt", sim_rgbd)
+    assert rmse < SIM_RGBD_ATE_M
+    assert record["coverage"]["fraction"] == 1.0
+    run = json.loads((out / "run.json").read_text())
+    assert run["summary"]["maps"] == 1 and run["summary"]["losses"] == 0
+    assert all(frame["state"] == "OK" for frame in run["frames"])
+    assert {"extract", "track", "total"} <= set(run["frames"][10]["times_ms"])
+    keyframes = (out / "KeyFrameTrajectory.txt").read_text().splitlines()
+    assert 3 <= len(keyframes) == run["summary"]["keyframes"]
+    ply = (out / "map.ply").read_text().splitlines()
+    assert ply[0] == "ply" and any(line.startswith("element vertex") for line in ply[:5])
+
+
+def test_simulated_stereo_within_the_ate_threshold(binary, sim_stereo, tmp_path):
+    out = tmp_path / "run"
+    slam(binary, sim_stereo / "camera.yaml", sim_stereo, out)
+    rmse, record = ate(sim_stereo / "groundtruth.txt", out / "CameraTrajectory.txt", sim_stereo)
+    assert rmse < SIM_STEREO_ATE_M
+    assert record["coverage"]["fraction"] == 1.0
+
+
+def test_sequential_runs_are_byte_identical(binary, sim_rgbd, tmp_path):
+    for name in ("a", "b"):
+        slam(binary, sim_rgbd / "camera.yaml", sim_rgbd, tmp_path / name, "--max-frames", "80")
+    for output in ("CameraTrajectory.txt", "KeyFrameTrajectory.txt", "map.ply"):
+        assert (tmp_path / "a" / output).read_bytes() == (tmp_path / "b" / output).read_bytes(), output
+
+
+def test_threaded_mode_runs_and_writes_every_output(binary, sim_rgbd, tmp_path):
+    out = tmp_path / "threaded"
+    result = subprocess.run(
+        [
+            str(binary),
+            "--config",
+            str(sim_rgbd / "camera.yaml"),
+            "--dataset",
+            str(sim_rgbd),
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    rmse, _ = ate(sim_rgbd / "groundtruth.txt", out / "CameraTrajectory.txt")
+    assert rmse < 2 * SIM_RGBD_ATE_M
+    assert json.loads((out / "run.json").read_text())["mode"] == "threaded"
+
+
+def build_hard_sequence(source: Path, out: Path) -> dict[str, float]:
+    """Good frames, black frames, a frame without depth, a jump of about 90 degrees, 200
+    textureless frames, then good frames again: a TUM-layout sequence with continuous stamps."""
+    rgb = sorted((source / "rgb").glob("*.png"))
+    depth = sorted((source / "depth").glob("*.png"))
+    (out / "rgb").mkdir(parents=True)
+    (out / "depth").mkdir()
+    plan = [("frame", i) for i in range(40)] + [("black", 40)] * 5 + [("nodepth", 45)]
+    plan += [("frame", i) for i in range(46, 60)]
+    plan += [("frame", i) for i in range(300, 330)]  # after the route's first corner: ~90 deg away
+    plan += [("plain", 0)] * 200 + [("frame", i) for i in range(330, 360)]
+    grey = np.full(cv2.imread(str(rgb[0])).shape, 128, np.uint8)
+    rgb_lines, depth_lines, marks = [], [], {}
+    for n, (kind, i) in enumerate(plan):
+        stamp = f"{n / 30:.6f}"
+        colour = cv2.imread(str(rgb[i]))
+        raw = cv2.imread(str(depth[i]), cv2.IMREAD_UNCHANGED)
+        if kind == "black":
+            colour = np.zeros_like(colour)
+        elif kind == "nodepth":
+            raw = np.zeros_like(raw)
+        elif kind == "plain":
+            colour, raw = grey, np.full_like(raw, 15000)  # a flat grey wall 3 m away
+            marks.setdefault("plain_start", float(stamp))
+            marks["plain_end"] = float(stamp)
+        cv2.imwrite(str(out / "rgb" / f"{stamp}.png"), colour)
+        cv2.imwrite(str(out / "depth" / f"{stamp}.png"), raw)
+        rgb_lines.append(f"{stamp} rgb/{stamp}.png")
+        depth_lines.append(f"{stamp} depth/{stamp}.png")
+    (out / "rgb.txt").write_text("\n".join(rgb_lines) + "\n")
+    (out / "depth.txt").write_text("\n".join(depth_lines) + "\n")
+    shutil.copyfile(source / "camera.yaml", out / "camera.yaml")
+    return marks
+
+
+def test_black_frames_missing_depth_a_jump_and_no_texture_do_not_stop_a_run(binary, tmp_path):
+    source = tmp_path / "source"
+    generate(SimRequest(source, "ideal", "tum", frames=360, jobs=0))
+    hard = tmp_path / "hard"
+    marks = build_hard_sequence(source, hard)
+    out = tmp_path / "run"
+    slam(binary, hard / "camera.yaml", hard, out)
+    run = json.loads((out / "run.json").read_text())
+    states = [frame["state"] for frame in run["frames"]]
+    assert len(states) == 320
+    assert "RECENTLY_LOST" in states and "LOST" in states
+    assert run["summary"]["maps"] >= 2 and run["summary"]["losses"] >= 1
+    after = [f for f in run["frames"] if f["t"] > marks["plain_end"]]
+    assert sum(f["state"] == "OK" for f in after) >= 20  # a new map tracks the last part
+    files = [p.name for p in out.glob("CameraTrajectory*.txt")]
+    assert "CameraTrajectory.txt" in files and len(files) >= 2
+
+
+def test_real_tum_fr1_rpy(binary, shared_datasets, tmp_path):
+    dataset = shared_datasets / "tum_fr1_rpy_first100"
+    out = tmp_path / "fr1"
+    slam(binary, ROOT / "configs" / "tum_fr1.yaml", dataset, out)
+    rmse, record = ate(dataset / "groundtruth.txt", out / "CameraTrajectory.txt", dataset)
+    assert rmse < TUM_FR1_ATE_M
+    assert record["coverage"]["fraction"] == 1.0
+
+
+def test_real_euroc_stereo_tracks_all_pairs(binary, shared_datasets, tmp_path):
+    dataset = shared_datasets / "euroc_V1_01_easy_micro"
+    out = tmp_path / "euroc"
+    slam(binary, ROOT / "configs" / "euroc.yaml", dataset, out)
+    rmse, record = ate(dataset / "gt" / "V101_gt_tum_evo.txt", out / "CameraTrajectory.txt", dataset)
+    assert rmse < EUROC_ATE_M
+    assert record["coverage"]["fraction"] == 1.0
