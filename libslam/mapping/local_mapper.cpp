@@ -17,6 +17,7 @@ namespace {
 constexpr Id kSurvivedAfter = 3;   // a recent point that lived this many keyframes is no longer recent
 constexpr Id kJudgeAfter = 2;      // ... and is judged by its observations after this many
 constexpr double kScaleConsistency = 1.5;  // distance ratio vs level-scale ratio tolerance (x scale factor)
+constexpr double kFuseRadiusPx = 3.0;      // fusion search radius at level 0 (x the level scale)
 }  // namespace
 
 LocalMapper::LocalMapper(const MappingOptions& options, const ProjectionModel& model, const PinholeCamera& camera,
@@ -25,7 +26,7 @@ LocalMapper::LocalMapper(const MappingOptions& options, const ProjectionModel& m
   if (scales_.empty()) throw Error("local mapping needs the pyramid scales");
 }
 
-MappingStats LocalMapper::process(Id keyframe, Map& map) {
+MappingStats LocalMapper::process(Id keyframe, Map& map, const std::atomic<bool>* stop) {
   MappingStats stats;
   {
     std::unique_lock lock(map.mutex());
@@ -37,9 +38,10 @@ MappingStats LocalMapper::process(Id keyframe, Map& map) {
     }
     stats.culled_points = cull_points(keyframe, map);
     stats.new_points = triangulate(keyframe, map);
+    stats.fused = fuse(keyframe, map);
     map.update_connections(keyframe);
   }
-  stats.ba_outliers = local_ba(keyframe, map);
+  stats.ba_outliers = local_ba(keyframe, map, stop);
   {
     std::unique_lock lock(map.mutex());
     stats.culled_keyframes = cull_keyframes(keyframe, map);
@@ -132,7 +134,76 @@ std::size_t LocalMapper::triangulate(Id keyframe, Map& map) {
   return created;
 }
 
-std::size_t LocalMapper::local_ba(Id keyframe, Map& map) {
+std::size_t LocalMapper::fuse(Id keyframe, Map& map) {
+  const double scale_factor = scales_.size() > 1 ? scales_[1] : 1.0;
+  ProjectionSearchOptions search;
+  search.radius = kFuseRadiusPx;
+  search.max_distance = kStrictDistance;
+  // Projects `points` into keyframe `target` and fuses what lands on its keypoints.
+  auto fuse_into = [&](Id target, const std::vector<Id>& points) {
+    const KeyFrame* k = map.keyframe(target);
+    if (!k) return std::size_t{0};
+    std::vector<ProjectedPoint> projected;
+    std::vector<Id> ids;
+    const Eigen::Vector3d centre = k->centre();
+    for (Id id : points) {
+      const MapPoint* p = map.point(id);
+      if (!p || p->observations.count(target) || p->descriptor.empty()) continue;
+      const Eigen::Vector3d p_c = k->T_cw * p->position;
+      if (p_c.z() <= 0.0) continue;
+      const Eigen::Vector2d uv = camera_.project_undistorted(p_c);
+      if (!camera_.in_image(uv)) continue;
+      const double distance = (p->position - centre).norm();
+      const int level = predict_level(distance, p->reference_distance, p->reference_level, scale_factor,
+                                      static_cast<int>(scales_.size()));
+      projected.push_back({uv, level, p->descriptor.ptr(0)});
+      ids.push_back(id);
+    }
+    if (projected.empty()) return std::size_t{0};
+    std::vector<int> levels;
+    for (const cv::KeyPoint& kp : k->features.keypoints) levels.push_back(kp.octave);
+    const KeypointGrid grid(k->features.undistorted, levels, cv::Size(camera_.width(), camera_.height()));
+    std::size_t fused = 0;
+    for (const Match& m : search_by_projection(projected, k->features, grid, scales_, search)) {
+      const Id incoming = ids[static_cast<std::size_t>(m.query)];
+      KeyFrame* target_kf = map.keyframe(target);
+      MapPoint* p = map.point(incoming);
+      if (!target_kf || !p || p->observations.count(target)) continue;
+      const Id present = target_kf->points[static_cast<std::size_t>(m.train)];
+      if (present == kNoId || !map.point(present)) {
+        map.add_observation(incoming, target, m.train);
+      } else if (present != incoming) {
+        const bool keep_present = map.point(present)->observations.size() >= p->observations.size();
+        map.replace_point(keep_present ? incoming : present, keep_present ? present : incoming);
+      }
+      ++fused;
+    }
+    return fused;
+  };
+  std::size_t fused = 0;
+  const std::vector<Id> neighbours = map.best_covisible(keyframe, static_cast<std::size_t>(options_.triangulation_neighbours));
+  for (Id neighbour : neighbours) {
+    const KeyFrame* k = map.keyframe(keyframe);
+    if (!k) break;
+    std::vector<Id> own;
+    for (Id id : k->points) {
+      if (id != kNoId) own.push_back(id);
+    }
+    fused += fuse_into(neighbour, own);
+  }
+  std::set<Id> theirs;
+  for (Id neighbour : neighbours) {
+    if (const KeyFrame* n = map.keyframe(neighbour)) {
+      for (Id id : n->points) {
+        if (id != kNoId) theirs.insert(id);
+      }
+    }
+  }
+  fused += fuse_into(keyframe, {theirs.begin(), theirs.end()});
+  return fused;
+}
+
+std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>* stop) {
   std::vector<Id> local_ids, fixed_ids, point_ids;
   std::vector<BaPose> poses;
   std::vector<Eigen::Vector3d> points;
@@ -185,7 +256,7 @@ std::size_t LocalMapper::local_ba(Id keyframe, Map& map) {
     }
   }
   if (observations.empty()) return 0;
-  const BaResult result = bundle_adjust(poses, points, observations, model_);
+  const BaResult result = bundle_adjust(poses, points, observations, model_, BaOptions{}, stop);
   std::unique_lock lock(map.mutex());
   for (std::size_t i = 0; i < local_ids.size(); ++i) {
     if (KeyFrame* k = map.keyframe(local_ids[i]); k && !poses[i].fixed) k->T_cw = result.poses[i];

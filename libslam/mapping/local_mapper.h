@@ -5,12 +5,16 @@
 //   2. triangulate new points between the keyframe and its best covisible neighbours from
 //      features without a map point (descriptor ratio match, parallax, positive depth,
 //      reprojection and scale-consistency checks);
-//   3. local bundle adjustment over the keyframe, its covisible neighbours and their points, with
+//   3. fuse duplicates: the keyframe's points are projected into its neighbours and theirs into
+//      it; a point landing on a keypoint that has none gains the observation, one landing on a
+//      keypoint with another point is merged with it (the better-observed survives);
+//   4. local bundle adjustment over the keyframe, its covisible neighbours and their points, with
 //      the other keyframes that see those points held fixed; outlier observations are removed;
-//   4. keyframe culling: a local keyframe whose points are (>= `redundant_fraction`) seen by at
+//   5. keyframe culling: a local keyframe whose points are (>= `redundant_fraction`) seen by at
 //      least `redundant_observers` other keyframes at the same or a finer scale is removed.
 // The optimisation runs on a copy taken under a shared lock; results are written back under a
 // short exclusive lock, so tracking is blocked only for copies and write-backs.
+#include <atomic>
 #include <vector>
 
 #include "camera/pinhole.h"
@@ -46,6 +50,7 @@ struct MappingOptions {
 struct MappingStats {
   std::size_t culled_points = 0;
   std::size_t new_points = 0;
+  std::size_t fused = 0;
   std::size_t ba_outliers = 0;
   std::size_t culled_keyframes = 0;
 };
@@ -54,7 +59,8 @@ class LocalMapper {
  public:
   LocalMapper(const MappingOptions& options, const ProjectionModel& model, const PinholeCamera& camera,
               std::vector<double> scales);
-  MappingStats process(Id keyframe, Map& map);
+  // stop: raised by the caller when a newer keyframe is waiting; local BA then ends early.
+  MappingStats process(Id keyframe, Map& map, const std::atomic<bool>* stop = nullptr);
   // Keyframes culled so far with their pose relative to their parent (T_kp = T_kw * T_pw^-1), so
   // frames that referred to them can still be placed.
   const std::map<Id, std::pair<Id, SE3>>& retired() const { return retired_; }
@@ -62,7 +68,8 @@ class LocalMapper {
  private:
   std::size_t cull_points(Id keyframe, Map& map);
   std::size_t triangulate(Id keyframe, Map& map);
-  std::size_t local_ba(Id keyframe, Map& map);
+  std::size_t fuse(Id keyframe, Map& map);
+  std::size_t local_ba(Id keyframe, Map& map, const std::atomic<bool>* stop);
   std::size_t cull_keyframes(Id keyframe, Map& map);
 
   MappingOptions options_;

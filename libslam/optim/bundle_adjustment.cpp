@@ -19,9 +19,22 @@ double squared(const ProjectionModel& model, const BaObservation& o, const doubl
   return r[0] * r[0] + r[1] * r[1];
 }
 
+// Ends the solve early when the stop flag is raised.
+class StopCallback final : public ceres::IterationCallback {
+ public:
+  explicit StopCallback(const std::atomic<bool>* stop) : stop_(stop) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    return stop_ && stop_->load() ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const std::atomic<bool>* stop_;
+};
+
 void solve(std::vector<PoseBlock>& poses, std::vector<Eigen::Vector3d>& points, const std::vector<BaPose>& input,
            const std::vector<BaObservation>& observations, const std::vector<bool>& outlier,
-           const ProjectionModel& model, int iterations, bool robust, const BaOptions& options) {
+           const ProjectionModel& model, int iterations, bool robust, const BaOptions& options,
+           const std::atomic<bool>* stop) {
   ceres::Problem::Options problem_options;
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
@@ -46,6 +59,8 @@ void solve(std::vector<PoseBlock>& poses, std::vector<Eigen::Vector3d>& points, 
   solver.max_num_iterations = iterations;
   solver.num_threads = 1;
   solver.logging_type = ceres::SILENT;
+  StopCallback callback(stop);
+  solver.callbacks.push_back(&callback);
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &problem, &summary);
 }
@@ -54,19 +69,21 @@ void solve(std::vector<PoseBlock>& poses, std::vector<Eigen::Vector3d>& points, 
 
 BaResult bundle_adjust(const std::vector<BaPose>& input, const std::vector<Eigen::Vector3d>& input_points,
                        const std::vector<BaObservation>& observations, const ProjectionModel& model,
-                       const BaOptions& options) {
+                       const BaOptions& options, const std::atomic<bool>* stop) {
   std::vector<PoseBlock> poses;
   for (const BaPose& p : input) poses.push_back(pose_to_block(p.T_cw));
   std::vector<Eigen::Vector3d> points = input_points;
   std::vector<bool> outlier(observations.size(), false);
   if (!observations.empty()) {
-    solve(poses, points, input, observations, outlier, model, options.first_iterations, true, options);
+    solve(poses, points, input, observations, outlier, model, options.first_iterations, true, options, stop);
     for (std::size_t i = 0; i < observations.size(); ++i) {
       const BaObservation& o = observations[i];
       const double threshold = o.measurement.stereo() ? options.chi2_stereo : options.chi2_mono;
       outlier[i] = squared(model, o, poses[o.pose].data(), points[o.point].data()) > threshold;
     }
-    solve(poses, points, input, observations, outlier, model, options.second_iterations, false, options);
+    if (!(stop && stop->load())) {
+      solve(poses, points, input, observations, outlier, model, options.second_iterations, false, options, stop);
+    }
     for (std::size_t i = 0; i < observations.size(); ++i) {
       const BaObservation& o = observations[i];
       const double threshold = o.measurement.stereo() ? options.chi2_stereo : options.chi2_mono;

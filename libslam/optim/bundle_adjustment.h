@@ -6,6 +6,7 @@
 // squared error exceeds the quantile are flagged as outliers and dropped; pass 2
 // (`second_iterations`) refines without them and without the robust loss. Fixed keyframes (those
 // that see the local points but are not in the local window) anchor the gauge.
+#include <atomic>
 #include <vector>
 
 #include "optim/pose_optimizer.h"
@@ -36,8 +37,10 @@ struct BaResult {
   std::vector<bool> outlier;  // per observation
 };
 
+// stop: when given and set (by another thread) the solver ends after the current iteration; the
+// values reached so far are returned (local mapping stops BA when a new keyframe is waiting).
 BaResult bundle_adjust(const std::vector<BaPose>& poses, const std::vector<Eigen::Vector3d>& points,
                        const std::vector<BaObservation>& observations, const ProjectionModel& model,
-                       const BaOptions& options = {});
+                       const BaOptions& options = {}, const std::atomic<bool>* stop = nullptr);
 
 }  // namespace sp

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <atomic>
 #include <mutex>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -199,6 +200,7 @@ RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& datas
   // Threaded mode: local mapping drains keyframe ids from the queue in its own thread.
   BoundedQueue<std::pair<std::size_t, Id>> queue(kKeyframeQueue);
   std::exception_ptr mapping_error;
+  std::atomic<bool> newer_keyframe{false};  // raised when a keyframe is queued: local BA yields
   std::mutex mapper_lock;  // guards `mappers` growth against the mapping thread's lookup
   std::thread mapping_thread;
   if (!options.sequential) {
@@ -210,7 +212,8 @@ RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& datas
             std::lock_guard lock(mapper_lock);
             mapper = mappers[job->first].get();
           }
-          mapper->process(job->second, atlas.map(job->first));
+          newer_keyframe = false;
+          mapper->process(job->second, atlas.map(job->first), &newer_keyframe);
         }
       } catch (...) {
         mapping_error = std::current_exception();
@@ -272,8 +275,9 @@ RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& datas
         const auto t3 = Clock::now();
         if (options.sequential) {
           mappers.back()->process(result.new_keyframe, atlas.active());
-        } else if (!queue.push({atlas.size() - 1, result.new_keyframe})) {
-          break;  // the mapping thread failed; its error is rethrown below
+        } else {
+          newer_keyframe = true;
+          if (!queue.push({atlas.size() - 1, result.new_keyframe})) break;  // mapping failed: rethrown below
         }
         record.map_ms = milliseconds(t3, Clock::now());
       }

@@ -28,3 +28,5 @@ if(STILLPOINT_BUILD_BENCHMARKS)
 endif()
 
 stillpoint_add_test(optim optim_test SOURCES optim/optim_test.cpp DEPS stillpoint::optim)
+stillpoint_add_test(map map_test SOURCES map/map_test.cpp DEPS stillpoint::map)
+stillpoint_add_test(mapping mapping_test SOURCES mapping/mapping_test.cpp DEPS stillpoint::mapping)

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <thread>
+
+#include "core/bounded_queue.h"
 #include "core/error.h"
 #include "core/issues.h"
 #include "core/options.h"
@@ -100,6 +103,21 @@ TEST(Se3, RowMajorRoundTripAndReflectionRejected) {
   std::vector<double> reflection{-1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0};
   EXPECT_THROW(se3_from_row_major(reflection), Error);
   EXPECT_THROW(se3_from_row_major({1, 2, 3}), Error);
+}
+
+TEST(BoundedQueue, BlocksWhenFullDrainsAfterCloseAndRefusesLatePushes) {
+  BoundedQueue<int> queue(2);
+  std::vector<int> received;
+  std::thread consumer([&] {
+    while (auto item = queue.pop()) received.push_back(*item);
+  });
+  for (int i = 0; i < 50; ++i) EXPECT_TRUE(queue.push(i));  // blocks while the consumer catches up
+  queue.close();
+  consumer.join();
+  ASSERT_EQ(received.size(), 50u);
+  for (int i = 0; i < 50; ++i) EXPECT_EQ(received[static_cast<std::size_t>(i)], i);
+  EXPECT_FALSE(queue.push(99));
+  EXPECT_FALSE(queue.pop().has_value());
 }
 
 }  // namespace
