@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <thread>
+#include <unistd.h>
 
 #include "camera/depth_model.h"
 #include "camera/stereo_rig.h"
@@ -43,7 +44,16 @@ struct FrameRecord {
   std::size_t features = 0, with_depth = 0, matches = 0, inliers = 0;
   bool keyframe = false;
   double extract_ms = 0, depth_ms = 0, track_ms = 0, map_ms = 0, total_ms = 0;
+  double rss_mb = 0;  // resident memory after the frame
 };
+
+// Resident set size of this process [MB] from /proc/self/statm (0 where it is not available).
+double resident_mb() {
+  std::ifstream statm("/proc/self/statm");
+  long pages_total = 0, pages_resident = 0;
+  if (!(statm >> pages_total >> pages_resident)) return 0.0;
+  return static_cast<double>(pages_resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+}
 
 // The camera geometry a run sees: the (undistorted or rectified) pinhole model, bf, baseline.
 struct Geometry {
@@ -157,7 +167,8 @@ void write_outputs(const std::filesystem::path& out, const Atlas& atlas, const s
          << ", \"with_depth\": " << r.with_depth << ", \"masked_features\": 0, \"matches\": " << r.matches
          << ", \"inliers\": " << r.inliers << ", \"keyframe\": " << (r.keyframe ? "true" : "false")
          << ", \"times_ms\": {\"extract\": " << r.extract_ms << ", \"depth\": " << r.depth_ms
-         << ", \"track\": " << r.track_ms << ", \"map\": " << r.map_ms << ", \"total\": " << r.total_ms << "}}";
+         << ", \"track\": " << r.track_ms << ", \"map\": " << r.map_ms << ", \"total\": " << r.total_ms
+         << "}, \"rss_mb\": " << r.rss_mb << "}";
   }
   json << "\n  ]\n}\n";
   write_file_atomically(out / "run.json", json.str());
@@ -282,6 +293,7 @@ RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& datas
         record.map_ms = milliseconds(t3, Clock::now());
       }
       record.total_ms = milliseconds(t0, Clock::now());
+      record.rss_mb = resident_mb();
       records.push_back(record);
       if (options.progress && records.size() % kProgressEvery == 0) {
         const double seconds = std::chrono::duration<double>(Clock::now() - started).count();
