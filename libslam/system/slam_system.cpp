@@ -15,6 +15,7 @@
 #include "camera/stereo_rig.h"
 #include "core/bounded_queue.h"
 #include "core/error.h"
+#include "dynamic/mask_source.h"
 #include "feature/measurements.h"
 #include "feature/stereo_matcher.h"
 #include "io/frame_source.h"
@@ -41,7 +42,8 @@ struct FrameRecord {
   std::size_t map = 0;
   Id reference = kNoId;
   SE3 T_cr = SE3::Identity();  // pose relative to the reference keyframe
-  std::size_t features = 0, with_depth = 0, matches = 0, inliers = 0;
+  std::size_t features = 0, with_depth = 0, matches = 0, inliers = 0, masked_features = 0;
+  double masked_area = 0.0;  // share of the image excluded
   bool keyframe = false;
   double extract_ms = 0, depth_ms = 0, track_ms = 0, map_ms = 0, total_ms = 0;
   double rss_mb = 0;  // resident memory after the frame
@@ -164,7 +166,8 @@ void write_outputs(const std::filesystem::path& out, const Atlas& atlas, const s
                   static_cast<long long>(r.stamp.ns % 1000000000));
     json << (i ? ",\n    " : "\n    ") << "{\"index\": " << r.index << ", \"t\": " << line << ", \"state\": \""
          << to_string(r.state) << "\", \"map\": " << r.map << ", \"features\": " << r.features
-         << ", \"with_depth\": " << r.with_depth << ", \"masked_features\": 0, \"matches\": " << r.matches
+         << ", \"with_depth\": " << r.with_depth << ", \"masked_features\": " << r.masked_features
+         << ", \"masked_area\": " << r.masked_area << ", \"matches\": " << r.matches
          << ", \"inliers\": " << r.inliers << ", \"keyframe\": " << (r.keyframe ? "true" : "false")
          << ", \"times_ms\": {\"extract\": " << r.extract_ms << ", \"depth\": " << r.depth_ms
          << ", \"track\": " << r.track_ms << ", \"map\": " << r.map_ms << ", \"total\": " << r.total_ms
@@ -198,6 +201,7 @@ RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& datas
       geometry.rig ? std::optional<StereoMatcher>(StereoMatcher(stereo_options, geometry.model.bf, extractor.scales()))
                    : std::nullopt;
   const DepthModel depth_model = DepthModel::from_rgbd(config.camera);
+  const std::unique_ptr<MaskSourceBase> masks = make_mask_source(config.dynamic);
   const double close_depth = geometry.rig ? config.tracking.close_depth_baselines * geometry.baseline
                                           : config.camera.depth_far;
   Tracker tracker(config.tracking, geometry.model, geometry.camera, close_depth, extractor.scales());
@@ -239,26 +243,36 @@ RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& datas
       record.index = frame->index;
       record.stamp = frame->stamp;
       const auto t0 = Clock::now();
+      ExclusionMask mask;
+      if (masks) {
+        mask = masks->mask_for(source.index().frames[frame->index].primary, frame->image.size());
+        record.masked_area = mask.excluded_fraction();
+      }
       TrackingFrame tracking_frame;
       tracking_frame.index = frame->index;
       tracking_frame.stamp = frame->stamp;
       if (geometry.rig) {
         cv::Mat left, right;
         geometry.rig->rectify(grey_of(frame->image), grey_of(frame->right), left, right);
-        tracking_frame.features = extractor.extract(left);
+        if (geometry.rig->needs_rectification() && !mask.empty()) {
+          throw ConfigError("dynamic masks on raw (unrectified) stereo are not supported yet: masks are in raw "
+                            "left-image pixels, features in rectified ones");
+        }
+        tracking_frame.features = extractor.extract(left, mask);
         const FeatureSet right_features = extractor.extract(right);
         record.extract_ms = milliseconds(t0, Clock::now());
         const auto t1 = Clock::now();
         tracking_frame.depth = stereo_matcher->match(tracking_frame.features, right_features);
         record.depth_ms = milliseconds(t1, Clock::now());
       } else {
-        tracking_frame.features = extractor.extract(grey_of(frame->image));
+        tracking_frame.features = extractor.extract(grey_of(frame->image), mask);
         record.extract_ms = milliseconds(t0, Clock::now());
         const auto t1 = Clock::now();
         tracking_frame.depth = rgbd_measurements(tracking_frame.features, frame->depth, depth_model);
         record.depth_ms = milliseconds(t1, Clock::now());
       }
       record.features = tracking_frame.features.size();
+      record.masked_features = tracking_frame.features.masked_out;
       record.with_depth = tracking_frame.depth.matched();
       const auto t2 = Clock::now();
       const TrackResult result = tracker.track(std::move(tracking_frame), atlas);

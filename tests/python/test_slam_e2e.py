@@ -189,3 +189,44 @@ def test_real_euroc_stereo_tracks_all_pairs(binary, shared_datasets, tmp_path):
     rmse, record = ate(dataset / "gt" / "V101_gt_tum_evo.txt", out / "CameraTrajectory.txt", dataset)
     assert rmse < EUROC_ATE_M
     assert record["coverage"]["fraction"] == 1.0
+
+
+def test_folder_masks_remove_the_people_and_missing_masks_are_named(binary, tmp_path):
+    sequence = tmp_path / "dynamic"
+    generate(SimRequest(sequence, "dynamic", "tum", frames=60))
+    masked = [
+        "--set",
+        "dynamic.enabled=true",
+        "--set",
+        "dynamic.source=folder",
+        "--set",
+        f"dynamic.mask_folder={sequence / 'mask'}",
+    ]
+    out = tmp_path / "masked"
+    slam(binary, sequence / "camera.yaml", sequence, out, *masked)
+    frames = json.loads((out / "run.json").read_text())["frames"]
+    masks = sorted((sequence / "mask").glob("*.png"))
+    for frame, mask in zip(frames, masks):
+        expected = float((cv2.imread(str(mask), cv2.IMREAD_GRAYSCALE) > 0).mean())
+        assert frame["masked_area"] == pytest.approx(expected, abs=1e-6)
+    assert sum(frame["masked_features"] for frame in frames) > 0
+    masks[10].unlink()
+    result = subprocess.run(
+        [
+            str(binary),
+            "--config",
+            str(sequence / "camera.yaml"),
+            "--dataset",
+            str(sequence),
+            "--out",
+            str(tmp_path / "broken"),
+            "--sequential",
+            *masked,
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 1
+    assert f"{masks[10].name}: no mask for frame" in result.stderr
+    assert not (tmp_path / "broken" / "CameraTrajectory.txt").exists()

@@ -1,0 +1,39 @@
+#pragma once
+// Where per-frame exclusion masks come from. The extractor only sees an ExclusionMask; the source
+// decides which pixels are dynamic.
+//   - FolderMasks: one PNG per frame, named like the frame's image file (the simulator's
+//     ground-truth instance masks, or masks computed offline); any non-zero pixel is excluded.
+//   - none: no mask.
+// (The YOLO-seg masker with its sync and async policies arrives with the dynamic-masking work.)
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "dynamic/dynamic_options.h"
+#include "feature/exclusion_mask.h"
+
+namespace sp {
+
+class MaskSourceBase {
+ public:
+  virtual ~MaskSourceBase() = default;
+  // The mask for the frame whose primary image is `image_path`, at `size`; empty for no mask.
+  virtual ExclusionMask mask_for(const std::filesystem::path& image_path, cv::Size size) = 0;
+};
+
+class FolderMasks final : public MaskSourceBase {
+ public:
+  FolderMasks(std::filesystem::path folder, int dilation_px);
+  // Throws DatasetError when the mask file is missing, unreadable or of the wrong size.
+  ExclusionMask mask_for(const std::filesystem::path& image_path, cv::Size size) override;
+
+ private:
+  std::filesystem::path folder_;
+  int dilation_px_;
+};
+
+// The source the `dynamic` section asks for; nullptr when masking is off. Throws ConfigError for
+// a source this build cannot provide.
+std::unique_ptr<MaskSourceBase> make_mask_source(const DynamicOptions& options);
+
+}  // namespace sp
