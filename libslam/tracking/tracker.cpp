@@ -196,6 +196,7 @@ Id Tracker::make_keyframe(TrackingFrame& frame, Map& map, const SE3& T_cw, const
   keyframe.stamp = frame.stamp;
   keyframe.T_cw = T_cw;
   keyframe.features = frame.features;
+  keyframe.features.pyramid.clear();  // only stereo matching needs the level images: ~1 MB per keyframe saved
   keyframe.depth = frame.depth;
   keyframe.points.assign(frame.features.size(), kNoId);
   keyframe.parent = reference_;
