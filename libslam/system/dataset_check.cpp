@@ -9,18 +9,24 @@
 
 namespace sp {
 
-DatasetSummary check_dataset(const SlamConfig& config, const std::filesystem::path& root,
-                             const DatasetCheckOptions& options) {
+DatasetIndex open_dataset(const SlamConfig& config, const std::filesystem::path& root,
+                          const std::filesystem::path& association_file) {
   IndexOptions index_options;
   index_options.layout = config.dataset.layout;
   index_options.association_max_dt = config.dataset.association_max_dt;
   index_options.on_bad_frame = config.dataset.on_bad_frame;
-  index_options.association_file = options.association_file;
+  index_options.association_file = association_file;
   DatasetIndex index = index_dataset(root, index_options);
   if (index.sensor != config.camera.type) {
     throw ConfigError("camera.type is '" + enum_to_string(config.camera.type) + "' but " + root.string() +
                       " is a " + enum_to_string(index.sensor) + " dataset (" + index.layout + " layout)");
   }
+  return index;
+}
+
+DatasetSummary check_dataset(const SlamConfig& config, const std::filesystem::path& root,
+                             const DatasetCheckOptions& options) {
+  DatasetIndex index = open_dataset(config, root, options.association_file);
   DatasetSummary summary;
   summary.layout = index.layout;
   summary.root = root;

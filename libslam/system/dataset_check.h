@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "io/dataset_index.h"
 #include "system/config.h"
 
 namespace sp {
@@ -32,6 +33,11 @@ struct DatasetCheckOptions {
   std::size_t start_frame = 0;
   std::size_t max_frames = SIZE_MAX;
 };
+
+// Indexes a dataset the way the config says and checks that its sensor is the camera's; the one
+// place where a run and a dry run open a dataset. Throws DatasetError / ConfigError.
+DatasetIndex open_dataset(const SlamConfig& config, const std::filesystem::path& root,
+                          const std::filesystem::path& association_file);
 
 // Throws DatasetError / ConfigError (stop policy: on the first bad frame) with a clear message,
 // including a camera type that does not match the dataset's sensor.

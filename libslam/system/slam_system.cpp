@@ -1,5 +1,7 @@
 #include "system/slam_system.h"
 
+#include "system/dataset_check.h"
+
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -181,17 +183,8 @@ void write_outputs(const std::filesystem::path& out, const Atlas& atlas, const s
 
 RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& dataset, const RunOptions& options) {
   if (options.out.empty()) throw Error("--out is required for a SLAM run (the folder for trajectories and run.json)");
-  IndexOptions index_options;
-  index_options.layout = config.dataset.layout;
-  index_options.association_max_dt = config.dataset.association_max_dt;
-  index_options.on_bad_frame = config.dataset.on_bad_frame;
-  index_options.association_file = options.association_file;
-  DatasetIndex index = index_dataset(dataset, index_options);
-  if (index.sensor != config.camera.type) {
-    throw ConfigError("camera.type is '" + enum_to_string(config.camera.type) + "' but " + dataset.string() +
-                      " is a " + enum_to_string(index.sensor) + " dataset");
-  }
-  const FrameSource source(std::move(index), cv::Size(config.camera.width, config.camera.height));
+  const FrameSource source(open_dataset(config, dataset, options.association_file),
+                           cv::Size(config.camera.width, config.camera.height));
   const Geometry geometry = make_geometry(config.camera);
   const OrbExtractor extractor(config.orb, geometry.camera);
   StereoMatchOptions stereo_options;

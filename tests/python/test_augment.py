@@ -10,20 +10,11 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from fixtures import write_tum
+from fixtures import FIXTURE_CONFIG, write_tum
 from stillpoint.errors import StillpointError
 from stillpoint.sim.augment import AugmentRequest, augment
 
-CONFIG = """camera:
-  type: rgbd
-  width: 64
-  height: 48
-  fx: 50.0
-  fy: 50.0
-  cx: 32.0
-  cy: 24.0
-  depth_factor: 5000.0
-"""
+CONFIG = FIXTURE_CONFIG + "  depth_factor: 5000.0\n"
 
 
 def looking_forward_fixture(root: Path, frames: int = 12) -> Path:
