@@ -244,6 +244,7 @@ RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& datas
       TrackingFrame tracking_frame;
       tracking_frame.index = frame->index;
       tracking_frame.stamp = frame->stamp;
+      tracking_frame.mapping_queue = options.sequential ? 0 : queue.size();
       if (geometry.rig) {
         cv::Mat left, right;
         geometry.rig->rectify(grey_of(frame->image), grey_of(frame->right), left, right);

@@ -160,6 +160,7 @@ std::vector<Id> Tracker::local_points(const Map& map, const std::vector<Id>& mat
 }
 
 bool Tracker::need_keyframe(const TrackingFrame& frame, const Map& map, const std::vector<Id>& matched) const {
+  if (frame.mapping_queue >= static_cast<std::size_t>(options_.keyframe_max_queued)) return false;
   if (frame.index - last_keyframe_frame_ >= static_cast<std::size_t>(options_.keyframe_max_frames)) return true;
   const double close = close_depth_;
   std::size_t tracked = 0, close_tracked = 0, close_untracked = 0;

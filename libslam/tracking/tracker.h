@@ -27,6 +27,7 @@ struct TrackingFrame {
   Timestamp stamp;
   FeatureSet features;
   DepthMeasurements depth;
+  std::size_t mapping_queue = 0;  // keyframes waiting for local mapping when this frame arrived
 };
 
 struct TrackResult {

@@ -19,12 +19,14 @@ struct TrackingOptions {
   // Keyframe policy (ORB-SLAM's for stereo/RGB-D, named): a new keyframe when the frame tracks
   // fewer than `keyframe_tracked_ratio` of the reference keyframe's points, or when it tracks fewer
   // than `keyframe_close_tracked` close points while `keyframe_close_untracked` close features
-  // have no map point; and at the latest after `keyframe_max_frames` frames.
+  // have no map point; and at the latest after `keyframe_max_frames` frames; but never while
+  // `keyframe_max_queued` keyframes still wait for local mapping (the mapping queue's state).
   double keyframe_tracked_ratio = 0.75;
   int keyframe_close_tracked = 100;
   int keyframe_close_untracked = 70;
   int keyframe_max_frames = 10;  // measured: 30 lost the simulated route's first sharp turn
   int keyframe_new_points_min = 100;  // close points created with each keyframe (at least)
+  int keyframe_max_queued = 3;        // threaded mode: no new keyframe while this many wait for mapping
 
   template <class V>
   void visit(V& v) {
@@ -41,6 +43,7 @@ struct TrackingOptions {
     v("keyframe_close_untracked", keyframe_close_untracked, Spec("untracked close features above which").range(0, 10000));
     v("keyframe_max_frames", keyframe_max_frames, Spec("frames between keyframes at most").range(1, 10000));
     v("keyframe_new_points_min", keyframe_new_points_min, Spec("close points created per keyframe").range(0, 10000));
+    v("keyframe_max_queued", keyframe_max_queued, Spec("keyframes waiting for mapping that block new ones").range(1, 100));
   }
   void check(Issues&, const std::string&) const {}
 };
