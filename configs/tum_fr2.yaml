@@ -33,3 +33,5 @@ dynamic:
   enabled: false              # set true to mask people (see configs/README.md)
   model: ../../shared/models/yolo11n-seg-480x640-dq.onnx  # relative to this file
   classes: [person]           # COCO names treated as dynamic
+  input_width: 640            # [px] the 480x640 model: a 640x480 image needs no letterbox padding
+  input_height: 480           # [px]

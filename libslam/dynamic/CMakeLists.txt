@@ -1,4 +1,4 @@
 stillpoint_add_library(dynamic
-  SOURCES coco_classes.cpp dynamic_options.cpp mask_source.cpp
-  PUBLIC_DEPS stillpoint::core stillpoint::feature
-  PRIVATE_DEPS opencv_imgcodecs)
+  SOURCES coco_classes.cpp dynamic_options.cpp mask_source.cpp yolo_masker.cpp
+  PUBLIC_DEPS stillpoint::core stillpoint::feature opencv_dnn
+  PRIVATE_DEPS opencv_imgcodecs opencv_imgproc opencv_dnn)

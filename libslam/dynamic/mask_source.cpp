@@ -3,6 +3,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
+#include "dynamic/yolo_masker.h"
 
 namespace sp {
 
@@ -13,7 +14,8 @@ FolderMasks::FolderMasks(std::filesystem::path folder, int dilation_px)
   }
 }
 
-ExclusionMask FolderMasks::mask_for(const std::filesystem::path& image_path, cv::Size size) {
+ExclusionMask FolderMasks::mask_for(const std::filesystem::path& image_path, const cv::Mat& image) {
+  const cv::Size size = image.size();
   const std::filesystem::path file = folder_ / (image_path.stem().string() + ".png");
   if (!std::filesystem::is_regular_file(file)) {
     throw DatasetError(file.string() + ": no mask for frame " + image_path.filename().string());
@@ -32,8 +34,10 @@ std::unique_ptr<MaskSourceBase> make_mask_source(const DynamicOptions& options) 
   if (options.source == MaskSource::Folder) {
     return std::make_unique<FolderMasks>(options.mask_folder.value, options.dilation_px);
   }
-  throw ConfigError("dynamic.source 'yolo': the YOLO-seg masker is not part of this build yet; use "
-                    "dynamic.source: folder (per-frame PNG masks) or dynamic.enabled: false");
+  if (options.policy == MaskPolicy::Async) {
+    throw ConfigError("dynamic.policy 'async' is not part of this build yet; use dynamic.policy: sync");
+  }
+  return std::make_unique<YoloSegMasker>(options);
 }
 
 }  // namespace sp

@@ -4,7 +4,8 @@
 //   - FolderMasks: one PNG per frame, named like the frame's image file (the simulator's
 //     ground-truth instance masks, or masks computed offline); any non-zero pixel is excluded.
 //   - none: no mask.
-// (The YOLO-seg masker with its sync and async policies arrives with the dynamic-masking work.)
+//   - YoloSegMasker (dynamic/yolo_masker.h): YOLO-seg through OpenCV DNN, each frame waiting for
+//     its own mask (the sync policy).
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -17,15 +18,15 @@ namespace sp {
 class MaskSourceBase {
  public:
   virtual ~MaskSourceBase() = default;
-  // The mask for the frame whose primary image is `image_path`, at `size`; empty for no mask.
-  virtual ExclusionMask mask_for(const std::filesystem::path& image_path, cv::Size size) = 0;
+  // The mask for the frame whose primary image is `image_path` (decoded: `image`); empty for none.
+  virtual ExclusionMask mask_for(const std::filesystem::path& image_path, const cv::Mat& image) = 0;
 };
 
 class FolderMasks final : public MaskSourceBase {
  public:
   FolderMasks(std::filesystem::path folder, int dilation_px);
   // Throws DatasetError when the mask file is missing, unreadable or of the wrong size.
-  ExclusionMask mask_for(const std::filesystem::path& image_path, cv::Size size) override;
+  ExclusionMask mask_for(const std::filesystem::path& image_path, const cv::Mat& image) override;
 
  private:
   std::filesystem::path folder_;

@@ -238,7 +238,7 @@ RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& datas
       const auto t0 = Clock::now();
       ExclusionMask mask;
       if (masks) {
-        mask = masks->mask_for(source.index().frames[frame->index].primary, frame->image.size());
+        mask = masks->mask_for(source.index().frames[frame->index].primary, frame->image);
         record.masked_area = mask.excluded_fraction();
       }
       TrackingFrame tracking_frame;

@@ -30,3 +30,5 @@ endif()
 stillpoint_add_test(optim optim_test SOURCES optim/optim_test.cpp DEPS stillpoint::optim)
 stillpoint_add_test(map map_test SOURCES map/map_test.cpp DEPS stillpoint::map)
 stillpoint_add_test(mapping mapping_test SOURCES mapping/mapping_test.cpp DEPS stillpoint::mapping)
+stillpoint_add_test(dynamic masker_test SOURCES dynamic/masker_test.cpp
+  DEPS stillpoint::dynamic stillpoint_test_support opencv_imgcodecs)
