@@ -230,3 +230,21 @@ def test_folder_masks_remove_the_people_and_missing_masks_are_named(binary, tmp_
     assert result.returncode == 1
     assert f"{masks[10].name}: no mask for frame" in result.stderr
     assert not (tmp_path / "broken" / "CameraTrajectory.txt").exists()
+
+
+def test_yolo_masking_beats_unmasked_on_the_real_bonn_crowd(binary, shared_datasets, tmp_path):
+    dataset = shared_datasets / "bonn_crowd_busy100"
+    model = shared_datasets.parent / "models" / "yolo11n-seg-480x640-dq.onnx"
+    if not model.is_file():
+        pytest.skip(f"{model} not found")
+    config = ROOT / "configs" / "bonn.yaml"
+    slam(binary, config, dataset, tmp_path / "plain")
+    slam(binary, config, dataset, tmp_path / "masked", "--set", "dynamic.enabled=true")
+    plain, _ = ate(dataset / "groundtruth.txt", tmp_path / "plain" / "CameraTrajectory.txt", dataset)
+    masked, record = ate(dataset / "groundtruth.txt", tmp_path / "masked" / "CameraTrajectory.txt", dataset)
+    # measured: 0.155 m unmasked, 0.0131 m masked (raw marker ground truth)
+    assert masked < 0.5 * plain
+    assert masked < 0.03
+    assert record["coverage"]["fraction"] == 1.0
+    frames = json.loads((tmp_path / "masked" / "run.json").read_text())["frames"]
+    assert min(frame["masked_area"] for frame in frames) > 0.0  # people in every frame
