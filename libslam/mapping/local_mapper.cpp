@@ -69,7 +69,7 @@ std::size_t LocalMapper::cull_points(Id keyframe, Map& map) {
 }
 
 std::size_t LocalMapper::triangulate(Id keyframe, Map& map) {
-  const KeyFrame* current = map.keyframe(keyframe);
+  // Adding points never moves keyframes (std::map nodes are stable), so these pointers stay valid.
   std::size_t created = 0;
   const double scale_factor = scales_.size() > 1 ? scales_[1] : 1.0;
   auto unmatched = [](const KeyFrame& k) {
@@ -91,7 +91,7 @@ std::size_t LocalMapper::triangulate(Id keyframe, Map& map) {
     return error.squaredNorm() <= kChi2Mono95 * sigma * sigma;
   };
   for (Id neighbour : map.best_covisible(keyframe, static_cast<std::size_t>(options_.triangulation_neighbours))) {
-    current = map.keyframe(keyframe);
+    const KeyFrame* current = map.keyframe(keyframe);
     const KeyFrame* other = map.keyframe(neighbour);
     if (!current || !other) continue;
     const std::vector<int> rows_a = unmatched(*current), rows_b = unmatched(*other);
@@ -105,8 +105,6 @@ std::size_t LocalMapper::triangulate(Id keyframe, Map& map) {
       pairs.emplace_back(rows_a[static_cast<std::size_t>(m.query)], rows_b[static_cast<std::size_t>(m.train)]);
     }
     for (const auto& [i, j] : pairs) {
-      current = map.keyframe(keyframe);
-      other = map.keyframe(neighbour);
       if (current->points[static_cast<std::size_t>(i)] != kNoId || other->points[static_cast<std::size_t>(j)] != kNoId) continue;
       const auto X = sp::triangulate(current->T_cw, other->T_cw, normalised(*current, i), normalised(*other, j));
       if (!X) continue;

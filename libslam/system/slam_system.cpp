@@ -164,9 +164,8 @@ void write_outputs(const std::filesystem::path& out, const Atlas& atlas, const s
        << ", \"seconds\": " << summary.seconds << "},\n  \"frames\": [";
   for (std::size_t i = 0; i < records.size(); ++i) {
     const FrameRecord& r = records[i];
-    std::snprintf(line, sizeof(line), "%s.%09lld", std::to_string(r.stamp.ns / 1000000000).c_str(),
-                  static_cast<long long>(r.stamp.ns % 1000000000));
-    json << (i ? ",\n    " : "\n    ") << "{\"index\": " << r.index << ", \"t\": " << line << ", \"state\": \""
+    json << (i ? ",\n    " : "\n    ") << "{\"index\": " << r.index << ", \"t\": " << format_seconds(r.stamp)
+         << ", \"state\": \""
          << to_string(r.state) << "\", \"map\": " << r.map << ", \"features\": " << r.features
          << ", \"with_depth\": " << r.with_depth << ", \"masked_features\": " << r.masked_features
          << ", \"masked_area\": " << r.masked_area << ", \"matches\": " << r.matches

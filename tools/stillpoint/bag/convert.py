@@ -345,9 +345,7 @@ def _dispatch(item: BagMessage, routes: dict[str, str], writer: _Writer, request
         elif role in ("left", "right"):
             writer.stereo_half(role, stamp, item.message, item.topic)
         elif role == "gt":
-            writer.pose(
-                stamp if header_stamp is not None or request.receive_time else item.log_time_ns, item.message
-            )
+            writer.pose(stamp, item.message)
         elif role == "imu":
             writer.imu_sample(stamp, item.message)
     except StillpointError as error:
