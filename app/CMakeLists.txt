@@ -2,3 +2,7 @@ add_executable(stillpoint-slam main.cpp)
 target_link_libraries(stillpoint-slam PRIVATE stillpoint::system CLI11::CLI11 spdlog::spdlog)
 target_compile_definitions(stillpoint-slam PRIVATE STILLPOINT_VERSION="${PROJECT_VERSION}")
 stillpoint_apply_defaults(stillpoint-slam)
+
+add_executable(stillpoint-segment segment_main.cpp)
+target_link_libraries(stillpoint-segment PRIVATE stillpoint::system CLI11::CLI11)
+stillpoint_apply_defaults(stillpoint-segment)

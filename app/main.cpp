@@ -29,6 +29,8 @@ struct Arguments {
   std::string out;
   std::string association;
   bool sequential = false;
+  bool realtime = false;
+  bool save_masks = false;
   std::size_t max_frames = SIZE_MAX;
   std::size_t start_frame = 0;
   bool dry_run = false;
@@ -46,6 +48,10 @@ void add_options(CLI::App& app, Arguments& args) {
   app.add_option("--set", args.overrides,
                  "override a config value, KEY=VALUE (e.g. --set dynamic.enabled=true); repeatable");
   app.add_flag("--sequential", args.sequential, "run every stage on one thread in a fixed order");
+  app.add_flag("--realtime", args.realtime,
+               "deliver frames at the pace of their timestamps, like a live camera (threaded runs)")
+      ->excludes("--sequential");
+  app.add_flag("--save-masks", args.save_masks, "write each frame's exclusion mask to <out>/masks/");
   app.add_option("--max-frames", args.max_frames, "process at most N frames")->check(CLI::PositiveNumber);
   app.add_option("--start-frame", args.start_frame, "skip the first N frames");
   app.add_flag("--dry-run", args.dry_run, "validate the config and every dataset frame, print a summary");
@@ -73,6 +79,8 @@ int run(const Arguments& args) {
     run_options.out = args.out;
     run_options.association_file = args.association;
     run_options.sequential = args.sequential;
+    run_options.realtime = args.realtime;
+    run_options.save_masks = args.save_masks;
     run_options.start_frame = args.start_frame;
     run_options.max_frames = args.max_frames;
     run_options.version = STILLPOINT_VERSION;

@@ -78,6 +78,13 @@ void StereoRig::rectify(const cv::Mat& left_raw, const cv::Mat& right_raw, cv::M
   cv::remap(right_raw, right_out, map_right_x_, map_right_y_, cv::INTER_LINEAR);
 }
 
+cv::Mat StereoRig::rectify_left(const cv::Mat& left_raw) const {
+  if (already_rectified_) return left_raw;
+  cv::Mat out;
+  cv::remap(left_raw, out, map_left_x_, map_left_y_, cv::INTER_LINEAR);
+  return out;
+}
+
 Eigen::Vector2d StereoRig::rectify_point(const PinholeCamera& raw, const Eigen::Matrix3d& R,
                                          const Eigen::Vector2d& pixel) const {
   if (already_rectified_) return pixel;

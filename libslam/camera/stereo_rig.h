@@ -27,6 +27,8 @@ class StereoRig {
   // Remaps a raw pair into the rectified geometry (a copy when already rectified).
   void rectify(const cv::Mat& left_raw, const cv::Mat& right_raw, cv::Mat& left_out,
                cv::Mat& right_out) const;
+  // The left image alone (any type, e.g. colour for segmentation) in the rectified geometry.
+  cv::Mat rectify_left(const cv::Mat& left_raw) const;
   // Where a raw pixel lands in the rectified left / right image.
   Eigen::Vector2d rectify_left_point(const Eigen::Vector2d& raw_pixel) const;
   Eigen::Vector2d rectify_right_point(const Eigen::Vector2d& raw_pixel) const;

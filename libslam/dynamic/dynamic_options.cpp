@@ -23,6 +23,11 @@ const EnumNames<MaskPolicy>& enum_names(MaskPolicy) {
   return names;
 }
 
+const EnumNames<MaskPropagation>& enum_names(MaskPropagation) {
+  static const EnumNames<MaskPropagation> names{{MaskPropagation::Dense, "dense"}, {MaskPropagation::Sparse, "sparse"}, {MaskPropagation::None, "none"}};
+  return names;
+}
+
 void DynamicOptions::check(Issues& issues, const std::string& prefix) const {
   const std::vector<std::string> all(coco_class_names().begin(), coco_class_names().end());
   for (std::size_t i = 0; i < classes.size(); ++i) {

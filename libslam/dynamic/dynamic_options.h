@@ -22,6 +22,13 @@ enum class MaskPolicy {
 };
 const EnumNames<MaskPolicy>& enum_names(MaskPolicy);
 
+enum class MaskPropagation {
+  Dense,   // carry an older mask frame by frame along dense optical flow (dynamic/mask_propagator.h)
+  Sparse,  // move each instance by a similarity fitted to sparse optical flow
+  None,    // use the older mask where it was
+};
+const EnumNames<MaskPropagation>& enum_names(MaskPropagation);
+
 struct DynamicOptions {
   bool enabled = false;                          // mask dynamic objects at all
   MaskSource source = MaskSource::Yolo;          // where masks come from
@@ -35,6 +42,9 @@ struct DynamicOptions {
   int input_width = 640;                         // network input width [px], multiple of 32
   int input_height = 640;                        // network input height [px], multiple of 32
   int dilation_px = 0;                           // grow masks by this many pixels
+  MaskPropagation propagation = MaskPropagation::Dense;  // async: how an older mask reaches the frame
+  int sequential_lag_frames = 8;                 // async in --sequential runs: frames a mask arrives late
+  double async_margin_per_frame = 2.0;           // async: an older mask grows this much per frame of age [px]
 
   template <class V>
   void visit(V& v) {
@@ -50,6 +60,13 @@ struct DynamicOptions {
     v("input_width", input_width, Spec("network input width [px], multiple of 32").range(32, 4096));
     v("input_height", input_height, Spec("network input height [px], multiple of 32").range(32, 4096));
     v("dilation_px", dilation_px, Spec("mask dilation [px]").range(0, 200));
+    v("propagation", propagation, Spec("async: how an older mask is carried to the frame: dense, sparse or none"));
+    v("sequential_lag_frames", sequential_lag_frames,
+      Spec("async policy in --sequential runs: a segmentation arrives this many frames after its frame "
+           "(deterministic stand-in for the threaded lag; 8 = 240 ms at 30 Hz)")
+          .range(0, 1000));
+    v("async_margin_per_frame", async_margin_per_frame,
+      Spec("async: an older mask grows by this many pixels per frame of its age").range(0.0, 50.0));
   }
   void check(Issues& issues, const std::string& prefix) const;
 };

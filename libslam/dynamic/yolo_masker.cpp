@@ -13,6 +13,41 @@ constexpr int kMaskCoefficients = 32;
 constexpr int kBoxRows = 4;
 constexpr int kPrototypeStride = 4;  // prototypes at a quarter of the input resolution
 constexpr double kLetterboxGrey = 114.0;
+// sigmoid(coefficients . prototypes), zero outside the box, brought from the input to the image.
+cv::Mat instance_mask(const std::vector<float>& coefficients, const cv::Mat& output1, const cv::Rect2d& box,
+                      const cv::Rect& content, cv::Size image, cv::Size input, double threshold) {
+  const int proto_h = output1.size[2], proto_w = output1.size[3];
+  const cv::Mat prototypes(kMaskCoefficients, proto_h * proto_w, CV_32F, const_cast<float*>(output1.ptr<float>()));
+  const cv::Mat product = cv::Mat(1, kMaskCoefficients, CV_32F, const_cast<float*>(coefficients.data())) * prototypes;
+  cv::Mat probability;
+  cv::exp(-product.reshape(1, proto_h), probability);
+  probability = 1.0 / (1.0 + probability);
+  const double sx = static_cast<double>(proto_w) / input.width, sy = static_cast<double>(proto_h) / input.height;
+  const cv::Rect proto_box =
+      cv::Rect(cv::Point(static_cast<int>(std::floor(box.x * sx)), static_cast<int>(std::floor(box.y * sy))),
+               cv::Point(static_cast<int>(std::ceil((box.x + box.width) * sx)),
+                         static_cast<int>(std::ceil((box.y + box.height) * sy)))) &
+      cv::Rect(0, 0, proto_w, proto_h);
+  cv::Mat crop = cv::Mat::zeros(probability.size(), CV_32F);
+  if (proto_box.area() > 0) probability(proto_box).copyTo(crop(proto_box));
+  cv::Mat full, unboxed, mask;
+  cv::resize(crop, full, input, 0, 0, cv::INTER_LINEAR);
+  cv::resize(full(content & cv::Rect(0, 0, input.width, input.height)), unboxed, image, 0, 0, cv::INTER_LINEAR);
+  cv::compare(unboxed, threshold, mask, cv::CMP_GT);
+  return mask;
+}
+
+// A detection-only model's mask: the box, clipped to the image.
+cv::Mat box_mask(const cv::Rect2f& box, cv::Size image) {
+  cv::Mat mask = cv::Mat::zeros(image, CV_8UC1);
+  const cv::Rect pixels = cv::Rect(cv::Point(static_cast<int>(std::floor(box.x)), static_cast<int>(std::floor(box.y))),
+                                   cv::Point(static_cast<int>(std::ceil(box.x + box.width)),
+                                             static_cast<int>(std::ceil(box.y + box.height)))) &
+                          cv::Rect(0, 0, image.width, image.height);
+  mask(pixels).setTo(255);
+  return mask;
+}
+
 }  // namespace
 
 LetterboxGeometry letterbox_geometry(cv::Size image, cv::Size input) {
@@ -38,7 +73,8 @@ cv::Mat letterbox(const cv::Mat& image, cv::Size input, const LetterboxGeometry&
 std::vector<Instance> decode_yolo_seg(const cv::Mat& output0, const cv::Mat& output1, const LetterboxGeometry& g,
                                       cv::Size image, cv::Size input, const DynamicOptions& options) {
   const int rows = output0.size[1], anchors = output0.size[2];
-  const int classes = rows - kBoxRows - kMaskCoefficients;
+  const bool has_masks = !output1.empty();
+  const int classes = rows - kBoxRows - (has_masks ? kMaskCoefficients : 0);
   const cv::Mat predictions(rows, anchors, CV_32F, const_cast<float*>(output0.ptr<float>()));
   std::vector<bool> wanted(static_cast<std::size_t>(classes), false);
   for (const std::string& name : options.classes) {
@@ -48,7 +84,6 @@ std::vector<Instance> decode_yolo_seg(const cv::Mat& output0, const cv::Mat& out
   std::map<int, std::vector<int>> by_class;
   std::vector<cv::Rect2d> boxes(static_cast<std::size_t>(anchors));
   std::vector<float> scores(static_cast<std::size_t>(anchors), 0.0f);
-  std::vector<int> class_of(static_cast<std::size_t>(anchors), -1);
   for (int a = 0; a < anchors; ++a) {
     int best = 0;
     float best_score = predictions.at<float>(kBoxRows, a);
@@ -64,11 +99,8 @@ std::vector<Instance> decode_yolo_seg(const cv::Mat& output0, const cv::Mat& out
     const float w = predictions.at<float>(2, a), h = predictions.at<float>(3, a);
     boxes[static_cast<std::size_t>(a)] = cv::Rect2d(cx - w / 2, cy - h / 2, w, h);
     scores[static_cast<std::size_t>(a)] = best_score;
-    class_of[static_cast<std::size_t>(a)] = best;
     by_class[best].push_back(a);
   }
-  const int proto_h = output1.size[2], proto_w = output1.size[3];
-  const cv::Mat prototypes(kMaskCoefficients, proto_h * proto_w, CV_32F, const_cast<float*>(output1.ptr<float>()));
   const cv::Rect content(g.pad_x, g.pad_y, static_cast<int>(std::lround(image.width * g.scale)),
                          static_cast<int>(std::lround(image.height * g.scale)));
   std::vector<Instance> instances;
@@ -85,33 +117,21 @@ std::vector<Instance> decode_yolo_seg(const cv::Mat& output0, const cv::Mat& out
     for (int k : kept) {
       const int a = members[static_cast<std::size_t>(k)];
       const cv::Rect2d& box = boxes[static_cast<std::size_t>(a)];
-      cv::Mat coefficients(1, kMaskCoefficients, CV_32F);
-      for (int c = 0; c < kMaskCoefficients; ++c) {
-        coefficients.at<float>(0, c) = predictions.at<float>(kBoxRows + classes + c, a);
-      }
-      const cv::Mat product = coefficients * prototypes;
-      const cv::Mat logits = product.reshape(1, proto_h);
-      cv::Mat probability;
-      cv::exp(-logits, probability);
-      probability = 1.0 / (1.0 + probability);
-      // Zero outside the box (in prototype coordinates).
-      const double sx = static_cast<double>(proto_w) / input.width, sy = static_cast<double>(proto_h) / input.height;
-      cv::Mat crop = cv::Mat::zeros(probability.size(), CV_32F);
-      const cv::Rect proto_box = cv::Rect(cv::Point(static_cast<int>(std::floor(box.x * sx)), static_cast<int>(std::floor(box.y * sy))),
-                                          cv::Point(static_cast<int>(std::ceil((box.x + box.width) * sx)),
-                                                    static_cast<int>(std::ceil((box.y + box.height) * sy)))) &
-                                 cv::Rect(0, 0, proto_w, proto_h);
-      if (proto_box.area() > 0) probability(proto_box).copyTo(crop(proto_box));
-      cv::Mat full, unboxed;
-      cv::resize(crop, full, input, 0, 0, cv::INTER_LINEAR);
-      cv::resize(full(content & cv::Rect(0, 0, input.width, input.height)), unboxed, image, 0, 0, cv::INTER_LINEAR);
       Instance instance;
       instance.class_id = class_id;
       instance.class_name = coco_class_names()[static_cast<std::size_t>(class_id)];
       instance.score = scores[static_cast<std::size_t>(a)];
       instance.box = cv::Rect2f(static_cast<float>((box.x - g.pad_x) / g.scale), static_cast<float>((box.y - g.pad_y) / g.scale),
                                 static_cast<float>(box.width / g.scale), static_cast<float>(box.height / g.scale));
-      cv::compare(unboxed, options.mask_threshold, instance.mask, cv::CMP_GT);
+      if (has_masks) {
+        std::vector<float> coefficients(kMaskCoefficients);
+        for (int c = 0; c < kMaskCoefficients; ++c) {
+          coefficients[static_cast<std::size_t>(c)] = predictions.at<float>(kBoxRows + classes + c, a);
+        }
+        instance.mask = instance_mask(coefficients, output1, box, content, image, input, options.mask_threshold);
+      } else {
+        instance.mask = box_mask(instance.box, image);
+      }
       instances.push_back(std::move(instance));
     }
   }
@@ -127,29 +147,47 @@ YoloSegMasker::YoloSegMasker(const DynamicOptions& options)
   } catch (const cv::Exception& e) {
     throw ConfigError("dynamic.model: " + file + ": OpenCV cannot load this ONNX model (" + e.msg + ")");
   }
+  const std::string size = std::to_string(input_.width) + "x" + std::to_string(input_.height);
+  const std::vector<std::string> names = net_.getUnconnectedOutLayersNames();
+  if (names.empty() || names.size() > 2) {
+    throw ConfigError("dynamic.model: " + file + ": has " + std::to_string(names.size()) +
+                      " outputs; expected YOLO-seg (output0 boxes/scores/coefficients, output1 prototypes) or "
+                      "YOLO detect (one output)");
+  }
   const cv::Mat blank(input_, CV_8UC3, cv::Scalar::all(kLetterboxGrey));
   std::vector<cv::Mat> outputs;
   try {
     net_.setInput(cv::dnn::blobFromImage(blank, 1.0 / 255.0, input_, cv::Scalar(), true, false));
-    net_.forward(outputs, std::vector<std::string>{"output0", "output1"});
+    net_.forward(outputs, names);
   } catch (const cv::Exception& e) {
-    throw ConfigError("dynamic.model: " + file + ": a forward pass at " + std::to_string(input_.width) + "x" +
-                      std::to_string(input_.height) + " failed; expected a YOLO-seg model with outputs 'output0' "
-                      "and 'output1' for that input size (dynamic.input_width/height) (" + e.msg + ")");
+    throw ConfigError("dynamic.model: " + file + ": a forward pass at " + size +
+                      " failed; expected a YOLO model for that input size (dynamic.input_width/height) (" + e.msg + ")");
   }
-  const cv::Mat& out0 = outputs[0];
-  const cv::Mat& out1 = outputs[1];
-  const bool ranks = out0.dims == 3 && out1.dims == 4 && out0.size[0] == 1 && out1.size[0] == 1;
-  if (!ranks || out1.size[1] != kMaskCoefficients || out0.size[1] <= kBoxRows + kMaskCoefficients ||
-      out1.size[2] * kPrototypeStride != input_.height || out1.size[3] * kPrototypeStride != input_.width) {
-    throw ConfigError("dynamic.model: " + file + ": outputs do not have the YOLO-seg layout; expected output0 "
-                      "[1, 4 + classes + 32, N] and output1 [1, 32, " + std::to_string(input_.height / kPrototypeStride) +
-                      ", " + std::to_string(input_.width / kPrototypeStride) + "]");
+  // The prototypes are the 4-D output; boxes, scores and coefficients the 3-D one.
+  std::size_t boxes = 0;
+  if (outputs.size() == 2 && outputs[0].dims == 4) boxes = 1;
+  const cv::Mat& out0 = outputs[boxes];
+  box_output_ = names[boxes];
+  const int mask_rows = outputs.size() == 2 ? kMaskCoefficients : 0;
+  const std::string expected =
+      outputs.size() == 2 ? "output0 [1, 4 + 80 + 32, N] and output1 [1, 32, " + std::to_string(input_.height / kPrototypeStride) +
+                                ", " + std::to_string(input_.width / kPrototypeStride) + "]"
+                          : "one output [1, 4 + 80, N] (YOLO detect)";
+  if (out0.dims != 3 || out0.size[0] != 1 || out0.size[1] <= kBoxRows + mask_rows) {
+    throw ConfigError("dynamic.model: " + file + ": outputs do not have the YOLO layout; expected " + expected);
   }
-  class_count_ = out0.size[1] - kBoxRows - kMaskCoefficients;
+  if (outputs.size() == 2) {
+    const cv::Mat& out1 = outputs[1 - boxes];
+    prototype_output_ = names[1 - boxes];
+    if (out1.dims != 4 || out1.size[0] != 1 || out1.size[1] != kMaskCoefficients ||
+        out1.size[2] * kPrototypeStride != input_.height || out1.size[3] * kPrototypeStride != input_.width) {
+      throw ConfigError("dynamic.model: " + file + ": outputs do not have the YOLO-seg layout; expected " + expected);
+    }
+  }
+  class_count_ = out0.size[1] - kBoxRows - mask_rows;
   if (class_count_ != static_cast<int>(kCocoClassCount)) {
     throw ConfigError("dynamic.model: " + file + ": has " + std::to_string(class_count_) +
-                      " classes; expected the 80 COCO classes that dynamic.classes names");
+                      " classes; expected the 80 COCO classes that dynamic.classes names (" + expected + ")");
   }
 }
 
@@ -160,17 +198,15 @@ Segmentation YoloSegMasker::segment(const cv::Mat& image_bgr) {
   const LetterboxGeometry g = letterbox_geometry(colour.size(), input_);
   net_.setInput(cv::dnn::blobFromImage(letterbox(colour, input_, g), 1.0 / 255.0, input_, cv::Scalar(), true, false));
   std::vector<cv::Mat> outputs;
-  net_.forward(outputs, std::vector<std::string>{"output0", "output1"});
+  std::vector<std::string> names{box_output_};
+  if (has_masks()) names.push_back(prototype_output_);
+  net_.forward(outputs, names);
   Segmentation result;
-  result.instances = decode_yolo_seg(outputs[0], outputs[1], g, colour.size(), input_, options_);
+  result.instances = decode_yolo_seg(outputs[0], has_masks() ? outputs[1] : cv::Mat(), g, colour.size(), input_, options_);
   result.dynamic_mask = cv::Mat::zeros(colour.size(), CV_8UC1);
   for (const Instance& instance : result.instances) result.dynamic_mask |= instance.mask;
   result.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
   return result;
-}
-
-ExclusionMask YoloSegMasker::mask_for(const std::filesystem::path& /*image_path*/, const cv::Mat& image) {
-  return ExclusionMask(segment(image).dynamic_mask).dilated(options_.dilation_px);
 }
 
 }  // namespace sp

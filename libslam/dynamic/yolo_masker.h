@@ -8,7 +8,9 @@
 // Decoding: confidence filter, class-wise NMS, mask = sigmoid(coefficients . prototypes) cropped
 // to the box, resized to the input, the letterbox removed, resized to the image, thresholded.
 // The model is checked when it is loaded (one forward pass on a blank input): two outputs of the
-// expected ranks, 4 + nc + 32 rows with nc >= 1, prototypes at a quarter of the input size.
+// expected ranks, 4 + nc + 32 rows with nc = 80 (COCO), prototypes at a quarter of the input
+// size. A detection-only model (YOLOv8/11 detect: one output [1, 4 + 80, N]) is accepted too; its
+// instances' masks are their boxes.
 #include <opencv2/core.hpp>
 #include <opencv2/dnn.hpp>
 #include <string>
@@ -19,20 +21,6 @@
 
 namespace sp {
 
-struct Instance {
-  int class_id = -1;
-  std::string class_name;
-  float score = 0.0f;
-  cv::Rect2f box;  // image pixels
-  cv::Mat mask;    // CV_8UC1, 255 inside, image size
-};
-
-struct Segmentation {
-  std::vector<Instance> instances;
-  cv::Mat dynamic_mask;  // union of the dynamic classes' masks (CV_8UC1, 255 = dynamic)
-  double milliseconds = 0.0;
-};
-
 struct LetterboxGeometry {
   double scale = 1.0;
   int pad_x = 0, pad_y = 0;
@@ -41,7 +29,8 @@ struct LetterboxGeometry {
 LetterboxGeometry letterbox_geometry(cv::Size image, cv::Size input);
 cv::Mat letterbox(const cv::Mat& image, cv::Size input, const LetterboxGeometry& geometry);
 
-// Decoding of raw outputs (exposed for tests with synthetic tensors).
+// Decoding of raw outputs (exposed for tests with synthetic tensors). An empty `output1` means a
+// detection-only model (output0 [1, 4 + nc, N]): each instance's mask is its box.
 std::vector<Instance> decode_yolo_seg(const cv::Mat& output0, const cv::Mat& output1, const LetterboxGeometry& geometry,
                                       cv::Size image, cv::Size input, const DynamicOptions& options);
 
@@ -50,15 +39,17 @@ class YoloSegMasker final : public MaskSourceBase {
   // Throws ConfigError naming the file and what was expected when the model does not fit.
   explicit YoloSegMasker(const DynamicOptions& options);
   Segmentation segment(const cv::Mat& image_bgr);
-  ExclusionMask mask_for(const std::filesystem::path& image_path, const cv::Mat& image) override;
+  Segmentation segment(const FrameImage& frame) override { return segment(frame.image); }
   int class_count() const { return class_count_; }
+  bool has_masks() const { return !prototype_output_.empty(); }
 
  private:
   DynamicOptions options_;
   cv::dnn::Net net_;
   cv::Size input_;
   int class_count_ = 0;
-  std::vector<int> dynamic_ids_;
+  std::string box_output_;        // output0
+  std::string prototype_output_;  // output1; empty for a detection-only model
 };
 
 }  // namespace sp

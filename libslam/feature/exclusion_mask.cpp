@@ -23,8 +23,16 @@ ExclusionMask ExclusionMask::dilated(int radius) const {
     out.pixels_ = pixels_.clone();
     return out;
   }
-  const cv::Mat disc = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
-  cv::dilate(pixels_, out.pixels_, disc);
+  out.pixels_ = dilate_disc(pixels_, radius);
+  return out;
+}
+
+cv::Mat dilate_disc(const cv::Mat& mask, int radius) {
+  if (radius <= 0 || mask.empty()) return mask.clone();
+  cv::Mat outside, distance, out;
+  cv::compare(mask, 0, outside, cv::CMP_EQ);  // distance to the nearest set pixel
+  cv::distanceTransform(outside, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
+  cv::compare(distance, static_cast<double>(radius) + 1e-3, out, cv::CMP_LE);
   return out;
 }
 

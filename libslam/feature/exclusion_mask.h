@@ -6,6 +6,10 @@
 
 namespace sp {
 
+// `mask` (CV_8UC1, non-zero = set) grown by a Euclidean disc of `radius` pixels, in time linear
+// in the pixel count whatever the radius (an exact distance transform, not a disc kernel).
+cv::Mat dilate_disc(const cv::Mat& mask, int radius);
+
 class ExclusionMask {
  public:
   static constexpr unsigned char kExcluded = 255;
@@ -23,7 +27,7 @@ class ExclusionMask {
   }
   // Fraction of excluded pixels.
   double excluded_fraction() const;
-  // The mask grown by `radius` pixels (a disc); radius 0 returns a copy.
+  // The mask grown by `radius` pixels (a Euclidean disc); radius 0 returns a copy.
   ExclusionMask dilated(int radius) const;
   // The mask at another resolution, conservatively: a pixel of the result is excluded when any
   // level-0 pixel it covers is.

@@ -39,12 +39,31 @@ const MapPoint* Map::point(Id id) const {
   return it == points_.end() ? nullptr : &it->second;
 }
 
-void Map::add_observation(Id point_id, Id keyframe_id, int keypoint) {
+bool Map::add_observation(Id point_id, Id keyframe_id, int keypoint) {
   MapPoint* p = point(point_id);
   KeyFrame* k = keyframe(keyframe_id);
   if (!p || !k) throw Error("add_observation: unknown point or keyframe");
+  if (k->is_dynamic(static_cast<std::size_t>(keypoint))) return false;
   k->points.at(static_cast<std::size_t>(keypoint)) = point_id;
   p->observations[keyframe_id] = keypoint;
+  return true;
+}
+
+std::size_t Map::mark_dynamic(Id keyframe_id, const cv::Mat& mask) {
+  KeyFrame* k = keyframe(keyframe_id);
+  if (!k || mask.empty()) return 0;
+  k->dynamic.assign(k->features.keypoints.size(), 0);
+  std::size_t erased = 0;
+  for (std::size_t i = 0; i < k->features.keypoints.size(); ++i) {
+    const cv::Point p(cvRound(k->features.keypoints[i].pt.x), cvRound(k->features.keypoints[i].pt.y));
+    if (p.x < 0 || p.y < 0 || p.x >= mask.cols || p.y >= mask.rows || mask.at<unsigned char>(p) == 0) continue;
+    k->dynamic[i] = 1;
+    if (k->points[i] != kNoId && point(k->points[i])) {
+      erase_point(k->points[i]);
+      ++erased;
+    }
+  }
+  return erased;
 }
 
 void Map::erase_point(Id point_id) {

@@ -53,7 +53,11 @@ struct KeyFrame {
   std::vector<Id> points;      // per keypoint: the map point it observes, or kNoId
   std::map<Id, int> covisible;  // keyframe id -> shared map points (only >= the edge threshold)
   Id parent = kNoId;           // spanning tree
+  // Per keypoint: 1 when a segmentation of this keyframe's own frame, arriving after the keyframe
+  // was made (async masking), put it on a dynamic object. Such keypoints never observe a point.
+  std::vector<unsigned char> dynamic;
   Eigen::Vector3d centre() const { return T_cw.inverse().translation(); }
+  bool is_dynamic(std::size_t keypoint) const { return keypoint < dynamic.size() && dynamic[keypoint] != 0; }
 };
 
 class Map {
@@ -62,7 +66,11 @@ class Map {
 
   Id add_keyframe(KeyFrame keyframe);  // assigns the id
   Id add_point(MapPoint point);        // assigns the id
-  void add_observation(Id point, Id keyframe, int keypoint);
+  // False (and nothing changes) when the keypoint is marked dynamic.
+  bool add_observation(Id point, Id keyframe, int keypoint);
+  // Marks the keyframe's keypoints inside `mask` (CV_8UC1, non-zero = dynamic, image pixels) as
+  // dynamic and erases the points they observe; returns how many points were erased.
+  std::size_t mark_dynamic(Id keyframe, const cv::Mat& mask);
   void erase_point(Id point);
   void erase_keyframe(Id keyframe);  // reassigns its children in the spanning tree
   // Recomputes the covisibility edges of `keyframe` (both directions) and its parent.

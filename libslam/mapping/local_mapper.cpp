@@ -75,7 +75,7 @@ std::size_t LocalMapper::triangulate(Id keyframe, Map& map) {
   auto unmatched = [](const KeyFrame& k) {
     std::vector<int> rows;
     for (std::size_t i = 0; i < k.points.size(); ++i) {
-      if (k.points[i] == kNoId) rows.push_back(static_cast<int>(i));
+      if (k.points[i] == kNoId && !k.is_dynamic(i)) rows.push_back(static_cast<int>(i));
     }
     return rows;
   };

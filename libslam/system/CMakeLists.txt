@@ -1,5 +1,6 @@
 stillpoint_add_library(system
-  SOURCES config.cpp dataset_check.cpp slam_system.cpp
+  SOURCES config.cpp dataset_check.cpp slam_system.cpp segment_run.cpp
   PUBLIC_DEPS stillpoint::core stillpoint::camera stillpoint::io stillpoint::feature stillpoint::dynamic
               stillpoint::map stillpoint::optim stillpoint::tracking stillpoint::mapping)
 
+target_link_libraries(stillpoint_system PRIVATE opencv_imgcodecs)

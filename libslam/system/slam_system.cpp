@@ -8,6 +8,7 @@
 #include <iostream>
 #include <atomic>
 #include <mutex>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <thread>
@@ -17,7 +18,7 @@
 #include "camera/stereo_rig.h"
 #include "core/bounded_queue.h"
 #include "core/error.h"
-#include "dynamic/mask_source.h"
+#include "dynamic/dynamic_masker.h"
 #include "feature/measurements.h"
 #include "feature/stereo_matcher.h"
 #include "io/frame_source.h"
@@ -46,8 +47,12 @@ struct FrameRecord {
   SE3 T_cr = SE3::Identity();  // pose relative to the reference keyframe
   std::size_t features = 0, with_depth = 0, matches = 0, inliers = 0, masked_features = 0;
   double masked_area = 0.0;  // share of the image excluded
+  long mask_frame = -1;      // the frame whose segmentation gave this frame's mask; -1 none
+  int mask_margin_px = 0;    // propagation margin of that mask
+  std::size_t late_erased = 0;  // map points erased when a keyframe's own (late) segmentation arrived
   bool keyframe = false;
-  double extract_ms = 0, depth_ms = 0, track_ms = 0, map_ms = 0, total_ms = 0;
+  double segment_ms = 0;  // the segmentation that arrived at this frame (its own frame's when sync)
+  double extract_ms = 0, depth_ms = 0, track_ms = 0, map_ms = 0, total_ms = 0, mask_ms = 0;
   double rss_mb = 0;  // resident memory after the frame
 };
 
@@ -88,6 +93,48 @@ cv::Mat grey_of(const cv::Mat& image) {
   cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
   return grey;
 }
+
+void save_mask(const std::filesystem::path& folder, const std::filesystem::path& image, const ExclusionMask& mask,
+               cv::Size size) {
+  std::filesystem::create_directories(folder);
+  const std::filesystem::path file = folder / (image.stem().string() + ".png");
+  const cv::Mat pixels = mask.empty() ? cv::Mat(cv::Mat::zeros(size, CV_8UC1)) : mask.pixels();
+  if (!cv::imwrite(file.string(), pixels)) throw Error(file.string() + ": cannot write the mask");
+}
+
+// Tracked camera poses of recent frames: the rotation prior of mask propagation (the homography
+// K R K^-1 of the camera's rotation from an earlier frame to the constant-velocity prediction of
+// the current one).
+class PoseHistory {
+ public:
+  explicit PoseHistory(const PinholeOptions& k) {
+    K_ << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1;
+  }
+  void add(std::size_t frame, const SE3& T_cw) {
+    poses_[frame] = T_cw;
+    while (poses_.size() > kKept) poses_.erase(poses_.begin());
+  }
+  CameraPrior rotation_homography(std::size_t from, std::size_t to) const {
+    const auto source = poses_.find(from);
+    const auto last = poses_.find(to - 1);
+    if (to == 0 || source == poses_.end() || last == poses_.end()) return std::nullopt;
+    SE3 predicted = last->second;
+    const auto before = poses_.find(to - 2);
+    if (to >= 2 && before != poses_.end()) predicted = (last->second * before->second.inverse()) * last->second;
+    const Eigen::Matrix3d R = predicted.linear() * source->second.linear().transpose();
+    const Eigen::Matrix3d H = K_ * R * K_.inverse();
+    cv::Matx33d out;
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 3; ++c) out(r, c) = H(r, c);
+    }
+    return out;
+  }
+
+ private:
+  static constexpr std::size_t kKept = 256;  // frames remembered (far more than any mask lag)
+  Eigen::Matrix3d K_;
+  std::map<std::size_t, SE3> poses_;
+};
 
 // Final world pose of a keyframe, following culled keyframes through their parents.
 std::optional<SE3> keyframe_pose(const Map& map, const std::map<Id, std::pair<Id, SE3>>& retired, Id id) {
@@ -168,9 +215,12 @@ void write_outputs(const std::filesystem::path& out, const Atlas& atlas, const s
          << ", \"state\": \""
          << to_string(r.state) << "\", \"map\": " << r.map << ", \"features\": " << r.features
          << ", \"with_depth\": " << r.with_depth << ", \"masked_features\": " << r.masked_features
-         << ", \"masked_area\": " << r.masked_area << ", \"matches\": " << r.matches
+         << ", \"masked_area\": " << r.masked_area << ", \"mask_frame\": " << r.mask_frame
+         << ", \"mask_margin_px\": " << r.mask_margin_px << ", \"late_erased_points\": " << r.late_erased
+         << ", \"matches\": " << r.matches
          << ", \"inliers\": " << r.inliers << ", \"keyframe\": " << (r.keyframe ? "true" : "false")
-         << ", \"times_ms\": {\"extract\": " << r.extract_ms << ", \"depth\": " << r.depth_ms
+         << ", \"times_ms\": {\"segment\": " << r.segment_ms << ", \"mask\": " << r.mask_ms
+         << ", \"extract\": " << r.extract_ms << ", \"depth\": " << r.depth_ms
          << ", \"track\": " << r.track_ms << ", \"map\": " << r.map_ms << ", \"total\": " << r.total_ms
          << "}, \"rss_mb\": " << r.rss_mb << "}";
   }
@@ -193,11 +243,13 @@ RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& datas
       geometry.rig ? std::optional<StereoMatcher>(StereoMatcher(stereo_options, geometry.model.bf, extractor.scales()))
                    : std::nullopt;
   const DepthModel depth_model = DepthModel::from_rgbd(config.camera);
-  const std::unique_ptr<MaskSourceBase> masks = make_mask_source(config.dynamic);
+  const std::unique_ptr<DynamicMasker> masker = make_dynamic_masker(config.dynamic, !options.sequential);
   const double close_depth = geometry.rig ? config.tracking.close_depth_baselines * geometry.baseline
                                           : config.camera.depth_far;
   Tracker tracker(config.tracking, geometry.model, geometry.camera, close_depth, extractor.scales());
   Atlas atlas;
+  PoseHistory poses(geometry.camera.intrinsics());
+  std::map<std::size_t, std::pair<std::size_t, Id>> keyframe_of_frame;  // frame index -> (map, keyframe)
   std::vector<std::unique_ptr<LocalMapper>> mappers;
   mappers.push_back(std::make_unique<LocalMapper>(config.mapping, geometry.model, geometry.camera, extractor.scales()));
   std::vector<FrameRecord> records;
@@ -230,36 +282,58 @@ RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& datas
   }
   FrameReader reader(source, config.dataset.on_bad_frame, options.start_frame, options.max_frames);
   try {
+    std::optional<Timestamp> first_stamp;
+    const auto playback_start = Clock::now();
     while (auto frame = reader.next()) {
+      if (options.realtime) {
+        if (!first_stamp) first_stamp = frame->stamp;
+        std::this_thread::sleep_until(playback_start + std::chrono::nanoseconds(frame->stamp.ns - first_stamp->ns));
+      }
       FrameRecord record;
       record.index = frame->index;
       record.stamp = frame->stamp;
       const auto t0 = Clock::now();
+      // Stereo: everything, masks included, happens in the rectified left image.
+      cv::Mat left, right;
+      if (geometry.rig) geometry.rig->rectify(grey_of(frame->image), grey_of(frame->right), left, right);
+      const cv::Mat grey = geometry.rig ? left : grey_of(frame->image);
       ExclusionMask mask;
-      if (masks) {
-        mask = masks->mask_for(source.index().frames[frame->index].primary, frame->image);
-        record.masked_area = mask.excluded_fraction();
+      if (masker) {
+        const auto tm = Clock::now();
+        const cv::Mat segmented = geometry.rig ? geometry.rig->rectify_left(frame->image) : frame->image;
+        const FrameMask m = masker->mask_for({frame->index, source.index().frames[frame->index].primary, segmented}, grey,
+                                             [&](std::size_t from) { return poses.rotation_homography(from, frame->index); });
+        mask = m.mask;
+        if (!m.source_mask.empty()) {
+          // A keyframe's own segmentation arrived late: its keypoints on people leave the map.
+          const auto it = keyframe_of_frame.find(static_cast<std::size_t>(m.source_frame));
+          if (it != keyframe_of_frame.end() && it->second.first + 1 == atlas.size()) {
+            std::unique_lock lock(atlas.active().mutex());
+            record.late_erased = atlas.active().mark_dynamic(it->second.second, m.source_mask);
+          }
+        }
+        if (options.save_masks) save_mask(options.out / "masks", source.index().frames[frame->index].primary, mask, grey.size());
+        record.masked_area = mask.empty() ? 0.0 : mask.excluded_fraction();
+        record.mask_frame = m.source_frame;
+        record.mask_margin_px = m.margin_px;
+        record.segment_ms = m.segment_ms;
+        record.mask_ms = milliseconds(tm, Clock::now());
       }
+      const auto te = Clock::now();
       TrackingFrame tracking_frame;
       tracking_frame.index = frame->index;
       tracking_frame.stamp = frame->stamp;
       tracking_frame.mapping_queue = options.sequential ? 0 : queue.size();
       if (geometry.rig) {
-        cv::Mat left, right;
-        geometry.rig->rectify(grey_of(frame->image), grey_of(frame->right), left, right);
-        if (geometry.rig->needs_rectification() && !mask.empty()) {
-          throw ConfigError("dynamic masks on raw (unrectified) stereo are not supported yet: masks are in raw "
-                            "left-image pixels, features in rectified ones");
-        }
         tracking_frame.features = extractor.extract(left, mask);
         const FeatureSet right_features = extractor.extract(right);
-        record.extract_ms = milliseconds(t0, Clock::now());
+        record.extract_ms = milliseconds(te, Clock::now());
         const auto t1 = Clock::now();
         tracking_frame.depth = stereo_matcher->match(tracking_frame.features, right_features);
         record.depth_ms = milliseconds(t1, Clock::now());
       } else {
-        tracking_frame.features = extractor.extract(grey_of(frame->image), mask);
-        record.extract_ms = milliseconds(t0, Clock::now());
+        tracking_frame.features = extractor.extract(grey, mask);
+        record.extract_ms = milliseconds(te, Clock::now());
         const auto t1 = Clock::now();
         tracking_frame.depth = rgbd_measurements(tracking_frame.features, frame->depth, depth_model);
         record.depth_ms = milliseconds(t1, Clock::now());
@@ -281,6 +355,7 @@ RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& datas
       record.inliers = result.inliers;
       record.keyframe = result.new_keyframe != kNoId;
       if (result.state == TrackingState::Ok) {
+        poses.add(frame->index, result.T_cw);
         std::shared_lock lock(atlas.active().mutex());
         const KeyFrame* reference = atlas.active().keyframe(result.reference);
         if (reference) {
@@ -290,6 +365,8 @@ RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& datas
         ++summary.tracked;
       }
       if (result.new_keyframe != kNoId) {
+        keyframe_of_frame[frame->index] = {atlas.size() - 1, result.new_keyframe};
+        if (masker) masker->keep(frame->index);
         const auto t3 = Clock::now();
         if (options.sequential) {
           mappers.back()->process(result.new_keyframe, atlas.active());

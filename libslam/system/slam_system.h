@@ -6,7 +6,9 @@
 // bounded closable queue of keyframe ids; the map is shared through its mutex (short copies and
 // write-backs only). Sequential mode (--sequential) runs the same stages in a fixed order on one
 // thread: every keyframe is mapped before the next frame is tracked, and two runs give
-// byte-identical outputs.
+// byte-identical outputs. --realtime paces the frames by their timestamps (a frame that comes while
+// tracking is still busy waits; none is dropped), so an async segmentation lags by as many frames
+// as it would behind a live camera.
 #include <filesystem>
 #include <string>
 
@@ -18,6 +20,8 @@ struct RunOptions {
   std::filesystem::path out;
   std::filesystem::path association_file;
   bool sequential = false;
+  bool realtime = false;
+  bool save_masks = false;  // write each frame's exclusion mask to <out>/masks/<image stem>.png  // deliver frames at the pace of their timestamps, like a live camera
   std::size_t start_frame = 0;
   std::size_t max_frames = SIZE_MAX;
   bool progress = true;  // a progress line on stderr

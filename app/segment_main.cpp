@@ -1,0 +1,67 @@
+// stillpoint-segment: the `dynamic` section's masks without SLAM (see system/segment_run.h).
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <iostream>
+
+#include "core/error.h"
+#include "system/config.h"
+#include "system/segment_run.h"
+
+namespace {
+
+constexpr int kExitUsage = 2;
+constexpr int kExitFailure = 1;
+
+struct Arguments {
+  std::string config;
+  std::vector<std::string> overrides;
+  std::vector<std::string> images;
+  std::string dataset;
+  std::string out;
+  std::size_t max_frames = SIZE_MAX;
+  int repeat = 1;
+};
+
+int run(const Arguments& args) {
+  const sp::SlamConfig config = sp::load_config(args.config, args.overrides);
+  sp::SegmentRunOptions options;
+  options.out = args.out;
+  options.dataset = args.dataset;
+  options.max_frames = args.max_frames;
+  options.repeat = args.repeat;
+  for (const std::string& image : args.images) options.images.emplace_back(image);
+  const sp::SegmentRunSummary summary = sp::run_segmentation(config, options);
+  std::printf("frames %zu, segmentations %zu, median segmentation %.1f ms\noutputs in %s\n", summary.frames,
+              summary.segmentations, summary.median_segment_ms, args.out.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Stillpoint masks without SLAM: segment images or a dataset with the config's dynamic section"};
+  Arguments args;
+  app.add_option("--config", args.config, "configuration whose `dynamic` (and camera/dataset) sections are used")
+      ->required();
+  app.add_option("--set", args.overrides, "override a config value, KEY=VALUE (repeatable)");
+  app.add_option("--image", args.images, "image file(s), each segmented on its own");
+  app.add_option("--dataset", args.dataset, "dataset folder, segmented the way a --sequential SLAM run sees it");
+  app.add_option("--out", args.out, "output folder (masks/ and segmentation.json)")->required();
+  app.add_option("--max-frames", args.max_frames, "dataset: at most N frames")->check(CLI::PositiveNumber);
+  app.add_option("--repeat", args.repeat, "images: segment each this many times (timing)")->check(CLI::PositiveNumber);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : kExitUsage;
+  }
+  try {
+    return run(args);
+  } catch (const sp::Error& e) {
+    std::cerr << "stillpoint-segment: error: " << e.what() << "\n";
+    return kExitFailure;
+  } catch (const std::exception& e) {
+    std::cerr << "stillpoint-segment: internal error: " << e.what() << "\n";
+    return kExitFailure;
+  }
+}

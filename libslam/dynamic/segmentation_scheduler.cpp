@@ -1,0 +1,116 @@
+#include "dynamic/segmentation_scheduler.h"
+
+#include <opencv2/imgproc.hpp>
+
+namespace sp {
+
+cv::Mat grey_image(const cv::Mat& image) {
+  if (image.channels() == 1) return image;
+  cv::Mat grey;
+  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  return grey;
+}
+
+namespace {
+FrameSegmentation segment_frame(MaskSourceBase& source, const FrameImage& frame) {
+  return FrameSegmentation{frame.index, source.segment(frame), grey_image(frame.image)};
+}
+}  // namespace
+
+LaggedScheduler::LaggedScheduler(MaskSourceBase& source, std::size_t lag_frames)
+    : source_(source), lag_frames_(lag_frames) {}
+
+void LaggedScheduler::offer(const FrameImage& frame) {
+  if (busy_ && frame.index >= release_at_) {
+    ready_ = std::move(busy_);
+    busy_.reset();
+  }
+  if (busy_) {
+    if (!keep_waiting_) waiting_ = frame;
+    return;
+  }
+  // The worker is free now: it starts on a kept frame, else on this (the newest) one.
+  const FrameImage& start = keep_waiting_ && waiting_ ? *waiting_ : frame;
+  busy_ = segment_frame(source_, start);
+  release_at_ = started_ ? frame.index + lag_frames_ : frame.index;  // the first frame's is there at once
+  waiting_.reset();
+  keep_waiting_ = false;
+  started_ = true;
+  if (frame.index >= release_at_) {
+    ready_ = std::move(busy_);
+    busy_.reset();
+  }
+}
+
+void LaggedScheduler::keep(std::size_t frame) {
+  if (waiting_ && waiting_->index == frame) keep_waiting_ = true;
+}
+
+std::optional<FrameSegmentation> LaggedScheduler::take() {
+  std::optional<FrameSegmentation> out = std::move(ready_);
+  ready_.reset();
+  return out;
+}
+
+ThreadedScheduler::ThreadedScheduler(MaskSourceBase& source) : source_(source), worker_([this] { work(); }) {}
+
+ThreadedScheduler::~ThreadedScheduler() {
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  wake_worker_.notify_one();
+  worker_.join();
+}
+
+void ThreadedScheduler::offer(const FrameImage& frame) {
+  {
+    std::lock_guard lock(mutex_);
+    if (!keep_waiting_ || !waiting_) waiting_ = frame;  // replaces an older frame the worker has not started on
+  }
+  wake_worker_.notify_one();
+}
+
+void ThreadedScheduler::keep(std::size_t frame) {
+  std::lock_guard lock(mutex_);
+  if (waiting_ && waiting_->index == frame) keep_waiting_ = true;
+}
+
+std::optional<FrameSegmentation> ThreadedScheduler::take() {
+  std::unique_lock lock(mutex_);
+  if (!first_taken_) result_ready_.wait(lock, [&] { return ready_.has_value() || error_ != nullptr; });
+  if (error_) std::rethrow_exception(error_);
+  std::optional<FrameSegmentation> out = std::move(ready_);
+  ready_.reset();
+  if (out) first_taken_ = true;
+  return out;
+}
+
+void ThreadedScheduler::work() {
+  std::unique_lock lock(mutex_);
+  while (true) {
+    wake_worker_.wait(lock, [&] { return stop_ || waiting_.has_value(); });
+    if (stop_) return;
+    const FrameImage frame = std::move(*waiting_);
+    waiting_.reset();
+    keep_waiting_ = false;
+    lock.unlock();
+    std::optional<FrameSegmentation> result;
+    std::exception_ptr error;
+    try {
+      result = segment_frame(source_, frame);
+    } catch (...) {
+      error = std::current_exception();
+    }
+    lock.lock();
+    if (error) {
+      error_ = error;
+      result_ready_.notify_all();
+      return;
+    }
+    ready_ = std::move(result);  // a result nobody took yet is replaced by the newer one
+    result_ready_.notify_all();
+  }
+}
+
+}  // namespace sp

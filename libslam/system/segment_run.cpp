@@ -1,0 +1,147 @@
+#include "system/segment_run.h"
+
+#include <algorithm>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+
+#include "camera/stereo_rig.h"
+#include "core/error.h"
+#include "dynamic/dynamic_masker.h"
+#include "dynamic/yolo_masker.h"
+#include "io/frame_source.h"
+#include "io/trajectory.h"
+#include "system/dataset_check.h"
+
+namespace sp {
+
+namespace {
+
+struct SegmentedFrame {
+  std::size_t index = 0;
+  std::string image;
+  FrameMask mask;
+  std::vector<Instance> instances;
+};
+
+double median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  std::nth_element(values.begin(), values.begin() + static_cast<long>(values.size() / 2), values.end());
+  return values[values.size() / 2];
+}
+
+std::string json_string(const std::string& text) {
+  std::string out = "\"";
+  for (char c : text) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+std::string entry_json(const SegmentedFrame& e) {
+  std::ostringstream json;
+  json << "{\"index\": " << e.index << ", \"image\": " << json_string(e.image) << ", \"mask_frame\": " << e.mask.source_frame
+       << ", \"fresh\": " << (e.mask.fresh ? "true" : "false") << ", \"segment_ms\": " << e.mask.segment_ms
+       << ", \"propagate_ms\": " << e.mask.propagate_ms << ", \"margin_px\": " << e.mask.margin_px
+       << ", \"masked_area\": " << (e.mask.mask.empty() ? 0.0 : e.mask.mask.excluded_fraction()) << ", \"instances\": [";
+  for (std::size_t i = 0; i < e.instances.size(); ++i) {
+    const Instance& in = e.instances[i];
+    json << (i ? ", " : "") << "{\"class\": " << json_string(in.class_name) << ", \"score\": " << in.score
+         << ", \"box\": [" << in.box.x << ", " << in.box.y << ", " << in.box.width << ", " << in.box.height
+         << "], \"pixels\": " << cv::countNonZero(in.mask) << "}";
+  }
+  json << "]}";
+  return json.str();
+}
+
+void write_mask(const std::filesystem::path& file, const FrameMask& mask, cv::Size size) {
+  const cv::Mat pixels = mask.mask.empty() ? cv::Mat(cv::Mat::zeros(size, CV_8UC1)) : mask.mask.pixels();
+  if (!cv::imwrite(file.string(), pixels)) throw Error(file.string() + ": cannot write the mask");
+}
+
+// Single images: each on its own (sync, no propagation), `repeat` times for timing.
+std::vector<SegmentedFrame> segment_images(const DynamicOptions& dynamic, const SegmentRunOptions& options,
+                                       const std::filesystem::path& masks, std::vector<double>& times) {
+  std::unique_ptr<MaskSourceBase> source = make_mask_source(dynamic);
+  std::vector<SegmentedFrame> entries;
+  for (std::size_t i = 0; i < options.images.size(); ++i) {
+    const std::filesystem::path& path = options.images[i];
+    const cv::Mat image = cv::imread(path.string(), cv::IMREAD_COLOR);
+    if (image.empty()) throw DatasetError(path.string() + ": missing or not a decodable image");
+    Segmentation segmentation;
+    for (int r = 0; r < options.repeat; ++r) {
+      segmentation = source->segment({i, path, image});
+      times.push_back(segmentation.milliseconds);
+    }
+    SegmentedFrame entry{i, path.string(), {}, segmentation.instances};
+    entry.mask.mask = ExclusionMask(segmentation.dynamic_mask).dilated(dynamic.dilation_px);
+    entry.mask.source_frame = static_cast<long>(i);
+    entry.mask.fresh = true;
+    entry.mask.segment_ms = segmentation.milliseconds;
+    write_mask(masks / (path.stem().string() + ".png"), entry.mask, image.size());
+    entries.push_back(std::move(entry));
+  }
+  return entries;
+}
+
+// A dataset, the way a --sequential SLAM run sees it.
+std::vector<SegmentedFrame> segment_dataset(const SlamConfig& config, const SegmentRunOptions& options,
+                                        const std::filesystem::path& masks, std::vector<double>& times) {
+  const FrameSource source(open_dataset(config, options.dataset, {}), cv::Size(config.camera.width, config.camera.height));
+  std::optional<StereoRig> rig;
+  if (config.camera.type == SensorType::Stereo) rig.emplace(config.camera);
+  DynamicMasker masker(config.dynamic, false);
+  FrameReader reader(source, config.dataset.on_bad_frame, 0, options.max_frames);
+  std::vector<SegmentedFrame> entries;
+  while (auto frame = reader.next()) {
+    const cv::Mat image = rig ? rig->rectify_left(frame->image) : frame->image;
+    const std::filesystem::path& path = source.index().frames[frame->index].primary;
+    SegmentedFrame entry{frame->index, path.string(), masker.mask_for({frame->index, path, image}, grey_image(image)), {}};
+    if (entry.mask.fresh) times.push_back(entry.mask.segment_ms);
+    write_mask(masks / (path.stem().string() + ".png"), entry.mask, image.size());
+    entries.push_back(std::move(entry));
+  }
+  return entries;
+}
+
+}  // namespace
+
+SegmentRunSummary run_segmentation(const SlamConfig& config, const SegmentRunOptions& options) {
+  if (options.out.empty()) throw Error("--out is required (the folder for masks and segmentation.json)");
+  if (options.images.empty() == options.dataset.empty()) throw Error("give either --image files or --dataset");
+  if (!config.dynamic.enabled || config.dynamic.source == MaskSource::None) {
+    throw ConfigError("dynamic.enabled is false or dynamic.source is none: there is nothing to segment with");
+  }
+  if (std::filesystem::exists(options.out) && !std::filesystem::is_empty(options.out) &&
+      !std::filesystem::exists(options.out / "segmentation.json")) {
+    throw Error("--out " + options.out.string() + " exists and is not an earlier stillpoint-segment output; "
+                "give a new folder");
+  }
+  std::filesystem::path partial = options.out;
+  partial += ".partial";
+  std::filesystem::remove_all(partial);
+  std::filesystem::create_directories(partial / "masks");
+  std::vector<double> times;
+  const std::vector<SegmentedFrame> entries = options.images.empty() ? segment_dataset(config, options, partial / "masks", times)
+                                                                 : segment_images(config.dynamic, options, partial / "masks", times);
+  SegmentRunSummary summary;
+  summary.frames = entries.size();
+  summary.median_segment_ms = median(times);
+  for (const SegmentedFrame& e : entries) summary.segmentations += e.mask.fresh ? 1 : 0;
+  std::ostringstream json;
+  json << "{\n  \"format\": \"stillpoint-segmentation\",\n  \"model\": " << json_string(config.dynamic.model.value.string())
+       << ",\n  \"input\": [" << config.dynamic.input_width << ", " << config.dynamic.input_height
+       << "],\n  \"policy\": \"" << enum_to_string(config.dynamic.policy) << "\",\n  \"median_segment_ms\": " << summary.median_segment_ms
+       << ",\n  \"segment_ms\": [";
+  for (std::size_t i = 0; i < times.size(); ++i) json << (i ? ", " : "") << times[i];
+  json << "],\n  \"frames\": [";
+  for (std::size_t i = 0; i < entries.size(); ++i) json << (i ? ",\n    " : "\n    ") << entry_json(entries[i]);
+  json << "\n  ]\n}\n";
+  write_file_atomically(partial / "segmentation.json", json.str());
+  std::filesystem::remove_all(options.out);
+  std::filesystem::rename(partial, options.out);
+  return summary;
+}
+
+}  // namespace sp
