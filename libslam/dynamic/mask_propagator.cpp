@@ -49,7 +49,7 @@ cv::Mat move_and_grow(const cv::Mat& mask, const cv::Mat& warp, int margin) {
 
 MaskPropagator::MaskPropagator(MaskPropagation mode, PropagationOptions options)
     : mode_(mode), options_(options) {
-  if (mode_ == MaskPropagation::Dense) dis_ = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_ULTRAFAST);
+  if (mode_ == MaskPropagation::Dense) dis_ = cv::DISOpticalFlow::create(options_.dense_preset);
 }
 
 namespace {
@@ -141,7 +141,17 @@ void MaskPropagator::reset(FrameSegmentation segmentation) {
   cv::Mat outside;
   cv::bitwise_not(source_->segmentation.dynamic_mask, outside);
   tracks_.push_back(corners(outside, options_.background_corners));  // tracks_[0]: the camera's motion
-  for (const cv::Mat& mask : instance_masks_) tracks_.push_back(corners(mask, options_.corners_per_instance));
+  // Corners at least half a flow window inside the instance: a window on its outline sees the
+  // background too, which the person walks over.
+  const int outline = options_.flow_window_px / 2;
+  const cv::Mat core = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(outline * 2 + 1, outline * 2 + 1));
+  for (const cv::Mat& mask : instance_masks_) {
+    cv::Mat inner;
+    cv::erode(mask, inner, core);
+    Track track = corners(inner, options_.corners_per_instance);
+    if (static_cast<int>(track.source.size()) < options_.min_corners) track = corners(mask, options_.corners_per_instance);
+    tracks_.push_back(std::move(track));
+  }
   const cv::Size window(options_.flow_window_px, options_.flow_window_px);
   cv::buildOpticalFlowPyramid(source_->grey, source_pyramid_, window, options_.flow_levels);
 }
@@ -172,9 +182,11 @@ cv::Mat MaskPropagator::fit(Track& track, const std::vector<cv::Point2f>& moved,
   }
   std::nth_element(residuals.begin(), residuals.begin() + static_cast<long>(residuals.size() / 2), residuals.end());
   residual_px = residuals[residuals.size() / 2];
-  // Corners that were lost continue from where the fit puts them (the next frame's initial guess).
-  for (std::size_t i = 0; i < track.source.size(); ++i) {
-    track.current[i] = status[offset + i] ? moved[offset + i] : apply(A, track.source[i]);
+  // The next frame's initial guess: inliers where the flow put them, lost corners and outliers
+  // where the fit puts them (so a corner that slipped onto the background does not stay there).
+  for (std::size_t i = 0, k = 0; i < track.source.size(); ++i) {
+    const bool inlier = status[offset + i] && inliers[k++] != 0;
+    track.current[i] = inlier ? moved[offset + i] : apply(A, track.source[i]);
   }
   track.guessed = true;
   return A;
@@ -199,7 +211,9 @@ PropagatedMask MaskPropagator::advance_sparse(const cv::Mat& grey, const CameraP
   // One flow computation for every track, from the segmented frame, seeded by the last estimate
   // (or by the camera's rotation the first time).
   std::vector<cv::Point2f> from, guess;
+  bool all_guessed = true;
   for (Track& track : tracks_) {
+    all_guessed = all_guessed && (track.guessed || track.source.empty());
     for (std::size_t i = 0; i < track.source.size(); ++i) {
       from.push_back(track.source[i]);
       guess.push_back(!track.guessed && prior ? apply(*prior, track.source[i]) : track.current[i]);
@@ -211,7 +225,10 @@ PropagatedMask MaskPropagator::advance_sparse(const cv::Mat& grey, const CameraP
   if (!from.empty()) {
     cv::buildOpticalFlowPyramid(grey, pyramid, window, options_.flow_levels);
     std::vector<float> error;
-    cv::calcOpticalFlowPyrLK(source_pyramid_, pyramid, from, guess, status, error, window, options_.flow_levels,
+    // Seeded by the last frame, only the last frame's motion is left to find: fewer levels, whose
+    // coarse windows would otherwise mix a person's motion with the background's around it.
+    const int levels = all_guessed ? options_.seeded_flow_levels : options_.flow_levels;
+    cv::calcOpticalFlowPyrLK(source_pyramid_, pyramid, from, guess, status, error, window, levels,
                              cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, kFlowIterations, kFlowEpsilon),
                              cv::OPTFLOW_USE_INITIAL_FLOW);
   }

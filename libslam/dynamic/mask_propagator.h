@@ -38,12 +38,14 @@ struct PropagationOptions {
   double corner_spacing_px = 5.0;      // minimum distance between corners
   int flow_window_px = 21;             // Lucas-Kanade window
   int flow_levels = 4;                 // pyramid levels above the image
+  int seeded_flow_levels = 1;          // levels when seeded by the previous frame's estimate
   double ransac_threshold_px = 2.0;    // inlier threshold of the similarity fit
   double margin_per_residual = 2.0;    // margin = this x the median residual of the fit [px]
   int max_margin_px = 40;              // margin cap, and the margin of an instance that only follows the camera
   double max_scale_change = 1.5;       // a fit scaling the mask more (or less than the inverse) is rejected
   double min_inlier_share = 0.5;       // a fit explaining fewer of the tracked corners is rejected
   int dense_downscale = 2;             // dense flow at 1/this of the image resolution
+  int dense_preset = cv::DISOpticalFlow::PRESET_ULTRAFAST;  // DIS quality/speed preset
   double dense_margin_per_frame = 2.0; // dense: margin [px] per frame of the mask's age
   std::size_t dense_history = 64;      // dense: backward flows kept (longer lags fall back to `none` + max margin)
 };

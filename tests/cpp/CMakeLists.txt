@@ -32,3 +32,5 @@ stillpoint_add_test(map map_test SOURCES map/map_test.cpp DEPS stillpoint::map)
 stillpoint_add_test(mapping mapping_test SOURCES mapping/mapping_test.cpp DEPS stillpoint::mapping)
 stillpoint_add_test(dynamic masker_test SOURCES dynamic/masker_test.cpp
   DEPS stillpoint::dynamic stillpoint_test_support opencv_imgcodecs)
+stillpoint_add_test(dynamic async_test SOURCES dynamic/async_test.cpp
+  DEPS stillpoint::dynamic stillpoint_test_support opencv_imgproc)

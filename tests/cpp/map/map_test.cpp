@@ -57,6 +57,31 @@ TEST(Map, ReplaceMergesObservationsAndErasingFreesThePoint) {
   EXPECT_EQ(map.keyframe(b)->points[1], kNoId);
 }
 
+TEST(Map, LateMaskErasesPointsOnDynamicKeypointsAndBlocksNewObservations) {
+  Map map;
+  KeyFrame k = keyframe_with(3, 0.0);
+  k.features.keypoints[0].pt = {10.f, 10.f};  // inside the mask
+  k.features.keypoints[1].pt = {50.f, 50.f};  // outside
+  k.features.keypoints[2].pt = {12.f, 11.f};  // inside, no point yet
+  const Id a = map.add_keyframe(std::move(k));
+  const Id b = map.add_keyframe(keyframe_with(3, 0.1));
+  const Id person = map.add_point(MapPoint{});
+  const Id wall = map.add_point(MapPoint{});
+  map.add_observation(person, a, 0);
+  map.add_observation(person, b, 0);
+  map.add_observation(wall, a, 1);
+  cv::Mat mask = cv::Mat::zeros(64, 64, CV_8UC1);
+  mask(cv::Rect(5, 5, 15, 15)).setTo(255);
+  EXPECT_EQ(map.mark_dynamic(a, mask), 1u);
+  EXPECT_EQ(map.point(person), nullptr);  // gone from every keyframe
+  EXPECT_EQ(map.keyframe(b)->points[0], kNoId);
+  EXPECT_NE(map.point(wall), nullptr);
+  EXPECT_TRUE(map.keyframe(a)->is_dynamic(2));
+  EXPECT_FALSE(map.keyframe(a)->is_dynamic(1));
+  EXPECT_FALSE(map.add_observation(wall, a, 2));  // a dynamic keypoint observes nothing
+  EXPECT_EQ(map.keyframe(a)->points[2], kNoId);
+}
+
 TEST(Atlas, NewMapsKeepOldOnesValid) {
   Atlas atlas;
   Map& first = atlas.active();
