@@ -120,6 +120,11 @@ def test_lost_half_shows_in_coverage(tmp_path):
         (lambda t: t + "colour: blue\n", "unknown key 'colour'"),
         (lambda t: t.replace("align: se3", "align: sideways"), "eval.align"),
         (lambda t: t.replace("name: noisy", "name: precise"), "configuration name 'precise' is used twice"),
+        (lambda t: t.replace("name: noisy", "name: noisy\n    mode: fast"), "configurations[1].mode"),
+        (
+            lambda t: t.replace("config: cam.yaml", "config: cam.yaml\n    reference_correction: vicon"),
+            "sequences[0].reference_correction",
+        ),
     ],
 )
 def test_bad_matrix_files_list_their_problems(tmp_path, edit, fragment):
@@ -135,3 +140,20 @@ def test_reduction_and_improvement_conventions():
     assert reduction(0.273, 0.0174) == pytest.approx(93.626, abs=1e-3)
     assert improvement(0.273, 0.0174) == pytest.approx(1468.97, abs=1e-2)
     assert reduction(0.0, 1.0) is None and improvement(1.0, 0.0) is None
+
+
+def test_modes_choose_how_the_estimator_runs(tmp_path):
+    from stillpoint.core.bench import estimator_command, plan
+
+    matrix = write_matrix(
+        tmp_path,
+        "  - name: seq\n  - name: live\n    mode: realtime\n  - name: free\n    mode: threaded\n",
+        repeats=1,
+    )
+    commands = {
+        spec.configuration.name: estimator_command(load_matrix(matrix), spec, Path("slam"))
+        for spec in plan(load_matrix(matrix), tmp_path / "out")
+    }
+    assert "--sequential" in commands["seq"] and "--realtime" not in commands["seq"]
+    assert "--realtime" in commands["live"] and "--sequential" not in commands["live"]
+    assert "--realtime" not in commands["free"] and "--sequential" not in commands["free"]

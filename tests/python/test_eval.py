@@ -214,3 +214,25 @@ def test_frames_list_defines_coverage(tmp_path):
     evaluation, record = run_evaluation(EvalRequest(gt, est, frames=frames))
     assert evaluation.coverage.reference_frames == 60
     assert record["coverage"]["fraction"] == pytest.approx(50 / 60)
+
+
+def test_bonn_reference_correction_maps_marker_poses_to_the_camera():
+    from stillpoint.core.corrections import BONN_T_M, BONN_T_ROS, correct_reference
+
+    marker = circle_trajectory(40)
+    camera = correct_reference(marker, "bonn")
+    for raw, fixed in zip(marker.poses_se3, camera.poses_se3):
+        product = BONN_T_ROS @ raw @ BONN_T_ROS @ BONN_T_M
+        np.testing.assert_allclose(fixed[:3, 3], product[:3, 3], atol=1e-12)  # positions exactly
+        np.testing.assert_allclose(fixed[:3, :3] @ fixed[:3, :3].T, np.eye(3), atol=1e-12)  # a rotation
+        assert np.linalg.det(fixed[:3, :3]) > 0
+    # The camera centre is offset from the marker, so the raw file scores a camera-exact
+    # estimate worse than the corrected one does.
+    exact = moved(camera, TRANSFORM)
+    corrected = evaluate(marker, exact, EvalOptions(reference_correction="bonn"))
+    raw = evaluate(marker, exact, EvalOptions())
+    assert corrected.metrics["ape_trans"].stats["rmse"] < 1e-9
+    assert raw.metrics["ape_trans"].stats["rmse"] > 1e-3
+    assert corrected.to_json()["options"]["reference_correction"] == "bonn"
+    with pytest.raises(StillpointError, match="reference_correction must be one of"):
+        evaluate(marker, exact, EvalOptions(reference_correction="tum"))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -47,6 +48,8 @@ def evaluate_run(spec: RunSpec, options: EvalOptions) -> dict[str, Any]:
         raise StillpointError(
             f"{spec.sequence.dataset}: no ground truth found; give the sequence a groundtruth:"
         )
+    if spec.sequence.reference_correction is not None:
+        options = dataclasses.replace(options, reference_correction=spec.sequence.reference_correction)
     request = EvalRequest(
         groundtruth,
         spec.folder / TRAJECTORY_FILE,

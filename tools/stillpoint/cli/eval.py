@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from stillpoint.core.corrections import CORRECTIONS
 from stillpoint.core.evaluation import STATISTICS, EvalOptions, Evaluation, evaluate
 from stillpoint.core.tables import format_table
 from stillpoint.io.atomic import atomic_directory
@@ -40,6 +41,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--n-to-align", type=int, default=-1, help="poses used for the alignment (-1: all)")
     parser.add_argument("--delta-frames", type=int, default=1, help="RPE delta in frames (1)")
     parser.add_argument("--delta-seconds", type=float, default=1.0, help="RPE delta in seconds (1.0)")
+    parser.add_argument(
+        "--reference-correction",
+        choices=sorted(CORRECTIONS),
+        default="none",
+        help="correct the reference first: bonn = Bonn RGB-D Dynamic marker -> camera optical frame",
+    )
     parser.add_argument(
         "--frames",
         type=Path,
@@ -83,6 +90,7 @@ class EvalRequest:
             n_to_align=args.n_to_align,
             delta_frames=args.delta_frames,
             delta_seconds=args.delta_seconds,
+            reference_correction=args.reference_correction,
         )
         return cls(
             args.groundtruth,
@@ -113,6 +121,8 @@ def summary_lines(evaluation: Evaluation) -> list[str]:
         f"(estimate {evaluation.estimate_poses}, reference {evaluation.reference_poses}); "
         f"alignment {evaluation.alignment['method']}, scale {evaluation.alignment['scale']:.6f}"
     ]
+    if evaluation.options.reference_correction != "none":
+        lines.append(f"reference corrected: {evaluation.options.reference_correction}")
     cover = evaluation.coverage
     if cover is not None:
         lines.append(

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from stillpoint.core.corrections import CORRECTIONS
 from stillpoint.core.evaluation import ALIGNMENTS, STATISTICS, EvalOptions
 from stillpoint.errors import StillpointError
 from stillpoint.io.atomic import write_text_atomically
@@ -39,12 +40,14 @@ class Sequence:
     config: Path
     groundtruth: Path | None
     overrides: list[str] = field(default_factory=list)
+    reference_correction: str | None = None  # overrides the matrix's eval option (e.g. bonn)
 
 
 @dataclass
 class Configuration:
     name: str
     overrides: list[str] = field(default_factory=list)
+    mode: str = "sequential"  # sequential (deterministic), threaded, or realtime (threaded, paced by stamps)
 
 
 @dataclass
@@ -74,9 +77,10 @@ class RunSpec:
 # ---- matrix file --------------------------------------------------------------------------------
 
 MATRIX_KEYS = {"name", "repeats", "estimator", "timeout_s", "eval", "sequences", "configurations"}
-SEQUENCE_KEYS = {"name", "dataset", "config", "groundtruth", "set"}
-CONFIGURATION_KEYS = {"name", "set"}
-EVAL_KEYS = {"max_diff", "align", "n_to_align", "delta_frames", "delta_seconds"}
+SEQUENCE_KEYS = {"name", "dataset", "config", "groundtruth", "set", "reference_correction"}
+CONFIGURATION_KEYS = {"name", "set", "mode"}
+EVAL_KEYS = {"max_diff", "align", "n_to_align", "delta_frames", "delta_seconds", "reference_correction"}
+MODES = {"sequential": ["--sequential"], "threaded": [], "realtime": ["--realtime"]}
 
 
 def _overrides(value: Any, where: str, problems: list[str]) -> list[str]:
@@ -139,8 +143,20 @@ def load_matrix(path: Path) -> Matrix:
             if "groundtruth" in entry
             else None
         )
+        correction = entry.get("reference_correction")
+        if correction is not None and correction not in CORRECTIONS:
+            problems.append(
+                f"{where}.reference_correction: expected one of {', '.join(CORRECTIONS)}, got '{correction}'"
+            )
         sequences.append(
-            Sequence(str(entry["name"]), dataset, config, gt, _overrides(entry.get("set"), where, problems))
+            Sequence(
+                str(entry["name"]),
+                dataset,
+                config,
+                gt,
+                _overrides(entry.get("set"), where, problems),
+                correction,
+            )
         )
     configurations = []
     for index, entry in enumerate(data.get("configurations") or [{"name": "default"}]):
@@ -149,8 +165,11 @@ def load_matrix(path: Path) -> Matrix:
             problems.append(f"{where}: expected a mapping with a name")
             continue
         _unknown(entry, CONFIGURATION_KEYS, where, problems)
+        mode = str(entry.get("mode", "sequential"))
+        if mode not in MODES:
+            problems.append(f"{where}.mode: expected one of {', '.join(MODES)}, got '{mode}'")
         configurations.append(
-            Configuration(str(entry["name"]), _overrides(entry.get("set"), where, problems))
+            Configuration(str(entry["name"]), _overrides(entry.get("set"), where, problems), mode)
         )
     if not sequences and not any(p.startswith("sequences") for p in problems):
         problems.append("sequences: at least one sequence is needed")
@@ -231,7 +250,7 @@ def estimator_command(matrix: Matrix, spec: RunSpec, binary: Path) -> list[str]:
         str(spec.sequence.dataset),
         "--out",
         str(spec.folder),
-        "--sequential",
+        *MODES.get(spec.configuration.mode, ["--sequential"]),
     ]
     for override in [*spec.sequence.overrides, *spec.configuration.overrides]:
         command += ["--set", override]

@@ -20,6 +20,7 @@ from evo.core import lie_algebra, metrics, sync
 from evo.core.geometry import GeometryException
 from evo.core.trajectory import PosePath3D, PoseTrajectory3D
 
+from stillpoint.core.corrections import CORRECTIONS, correct_reference
 from stillpoint.errors import StillpointError
 
 ALIGNMENTS = ("se3", "sim3", "origin", "none")
@@ -40,6 +41,7 @@ class EvalOptions:
     n_to_align: int = -1  # poses used for the alignment, from the start; -1: all
     delta_frames: int = 1  # RPE delta in frames
     delta_seconds: float = 1.0  # RPE delta in seconds
+    reference_correction: str = "none"  # none, or bonn (marker -> camera; core/corrections.py)
 
     def check(self) -> None:
         problems = []
@@ -47,6 +49,10 @@ class EvalOptions:
             problems.append(f"max_diff must be > 0 s (got {self.max_diff})")
         if self.align not in ALIGNMENTS:
             problems.append(f"align must be one of {', '.join(ALIGNMENTS)} (got '{self.align}')")
+        if self.reference_correction not in CORRECTIONS:
+            expected = ", ".join(CORRECTIONS)
+            got = self.reference_correction
+            problems.append(f"reference_correction must be one of {expected} (got '{got}')")
         if self.n_to_align == 0 or self.n_to_align < -1:
             problems.append(f"n_to_align must be -1 (all) or >= 1 (got {self.n_to_align})")
         if self.delta_frames < 1:
@@ -295,6 +301,7 @@ def evaluate(
     """
     options = options or EvalOptions()
     options.check()
+    reference = correct_reference(reference, options.reference_correction)
     ref, est = associate(reference, estimate, options.max_diff)
     if est.num_poses < 3:
         raise StillpointError(f"only {est.num_poses} poses could be associated (need at least 3)")
