@@ -21,6 +21,7 @@ struct Arguments {
   std::string out;
   std::size_t max_frames = SIZE_MAX;
   int repeat = 1;
+  bool dump_outputs = false;
 };
 
 int run(const Arguments& args) {
@@ -30,6 +31,7 @@ int run(const Arguments& args) {
   options.dataset = args.dataset;
   options.max_frames = args.max_frames;
   options.repeat = args.repeat;
+  options.dump_outputs = args.dump_outputs;
   for (const std::string& image : args.images) options.images.emplace_back(image);
   const sp::SegmentRunSummary summary = sp::run_segmentation(config, options);
   std::printf("frames %zu, segmentations %zu, median segmentation %.1f ms\noutputs in %s\n", summary.frames,
@@ -49,6 +51,7 @@ int main(int argc, char** argv) {
   app.add_option("--dataset", args.dataset, "dataset folder, segmented the way a --sequential SLAM run sees it");
   app.add_option("--out", args.out, "output folder (masks/ and segmentation.json)")->required();
   app.add_option("--max-frames", args.max_frames, "dataset: at most N frames")->check(CLI::PositiveNumber);
+  app.add_flag("--dump-outputs", args.dump_outputs, "images: also write the raw network outputs as .npy (raw/)");
   app.add_option("--repeat", args.repeat, "images: segment each this many times (timing)")->check(CLI::PositiveNumber);
   try {
     app.parse(argc, argv);

@@ -184,23 +184,55 @@ YoloSegMasker::YoloSegMasker(const DynamicOptions& options)
       throw ConfigError("dynamic.model: " + file + ": outputs do not have the YOLO-seg layout; expected " + expected);
     }
   }
+  const std::string shape0 = "[1, " + std::to_string(out0.size[1]) + ", " + std::to_string(out0.size[2]) + "]";
+  // [1, N, 85] (YOLOX, YOLOv5: box, objectness, 80 scores per anchor) or [1, N, 4 + 80 (+ 32)].
+  const int last = out0.size[2], coco = static_cast<int>(kCocoClassCount);
+  const bool anchors_first = out0.size[1] - kBoxRows - mask_rows != coco &&
+                             (last == kBoxRows + 1 + coco || last == kBoxRows + coco + mask_rows);
+  if (anchors_first) {
+    throw ConfigError("dynamic.model: " + file + ": output '" + box_output_ + "' is " + shape0 +
+                      ", anchors first (the YOLOX / YOLOv5 layout, which needs a grid decode Stillpoint does "
+                      "not have); expected " + expected);
+  }
   class_count_ = out0.size[1] - kBoxRows - mask_rows;
   if (class_count_ != static_cast<int>(kCocoClassCount)) {
-    throw ConfigError("dynamic.model: " + file + ": has " + std::to_string(class_count_) +
-                      " classes; expected the 80 COCO classes that dynamic.classes names (" + expected + ")");
+    throw ConfigError("dynamic.model: " + file + ": output '" + box_output_ + "' " + shape0 + " means " +
+                      std::to_string(class_count_) + " classes; expected the 80 COCO classes that dynamic.classes "
+                      "names (" + expected + ")");
   }
 }
 
-Segmentation YoloSegMasker::segment(const cv::Mat& image_bgr) {
-  const auto started = std::chrono::steady_clock::now();
-  cv::Mat colour = image_bgr;
-  if (image_bgr.channels() == 1) cv::cvtColor(image_bgr, colour, cv::COLOR_GRAY2BGR);
-  const LetterboxGeometry g = letterbox_geometry(colour.size(), input_);
+namespace {
+cv::Mat bgr_of(const cv::Mat& image) {
+  if (image.channels() == 3) return image;
+  cv::Mat colour;
+  cv::cvtColor(image, colour, cv::COLOR_GRAY2BGR);
+  return colour;
+}
+}  // namespace
+
+std::vector<cv::Mat> YoloSegMasker::forward(const cv::Mat& colour, const LetterboxGeometry& g) {
   net_.setInput(cv::dnn::blobFromImage(letterbox(colour, input_, g), 1.0 / 255.0, input_, cv::Scalar(), true, false));
   std::vector<cv::Mat> outputs;
   std::vector<std::string> names{box_output_};
   if (has_masks()) names.push_back(prototype_output_);
   net_.forward(outputs, names);
+  return outputs;
+}
+
+std::vector<std::pair<std::string, cv::Mat>> YoloSegMasker::raw_outputs(const cv::Mat& image_bgr) {
+  const cv::Mat colour = bgr_of(image_bgr);
+  const std::vector<cv::Mat> outputs = forward(colour, letterbox_geometry(colour.size(), input_));
+  std::vector<std::pair<std::string, cv::Mat>> named{{box_output_, outputs[0]}};
+  if (has_masks()) named.emplace_back(prototype_output_, outputs[1]);
+  return named;
+}
+
+Segmentation YoloSegMasker::segment(const cv::Mat& image_bgr) {
+  const auto started = std::chrono::steady_clock::now();
+  const cv::Mat colour = bgr_of(image_bgr);
+  const LetterboxGeometry g = letterbox_geometry(colour.size(), input_);
+  const std::vector<cv::Mat> outputs = forward(colour, g);
   Segmentation result;
   result.instances = decode_yolo_seg(outputs[0], has_masks() ? outputs[1] : cv::Mat(), g, colour.size(), input_, options_);
   result.dynamic_mask = cv::Mat::zeros(colour.size(), CV_8UC1);

@@ -39,6 +39,9 @@ class YoloSegMasker final : public MaskSourceBase {
   // Throws ConfigError naming the file and what was expected when the model does not fit.
   explicit YoloSegMasker(const DynamicOptions& options);
   Segmentation segment(const cv::Mat& image_bgr);
+  // The network's raw outputs for an image (letterboxed as segment() does), by output name; for
+  // comparing this OpenCV's results with another runtime's (`stillpoint model check`).
+  std::vector<std::pair<std::string, cv::Mat>> raw_outputs(const cv::Mat& image_bgr);
   Segmentation segment(const FrameImage& frame) override { return segment(frame.image); }
   int class_count() const { return class_count_; }
   bool has_masks() const { return !prototype_output_.empty(); }
@@ -47,6 +50,7 @@ class YoloSegMasker final : public MaskSourceBase {
   DynamicOptions options_;
   cv::dnn::Net net_;
   cv::Size input_;
+  std::vector<cv::Mat> forward(const cv::Mat& colour, const LetterboxGeometry& geometry);
   int class_count_ = 0;
   std::string box_output_;        // output0
   std::string prototype_output_;  // output1; empty for a detection-only model

@@ -1,6 +1,7 @@
 #include "system/segment_run.h"
 
 #include <algorithm>
+#include <cstdint>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
@@ -60,6 +61,25 @@ void write_mask(const std::filesystem::path& file, const FrameMask& mask, cv::Si
   if (!cv::imwrite(file.string(), pixels)) throw Error(file.string() + ": cannot write the mask");
 }
 
+// A float32 array as a NumPy .npy file (format 1.0).
+void write_npy(const std::filesystem::path& file, const cv::Mat& array) {
+  if (array.depth() != CV_32F || !array.isContinuous()) throw Error(file.string() + ": expected a continuous float32 array");
+  std::string shape;
+  for (int d = 0; d < array.dims; ++d) shape += std::to_string(array.size[d]) + (array.dims == 1 || d + 1 < array.dims ? ", " : "");
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + shape + "), }";
+  constexpr std::size_t kAlign = 64, kPreamble = 10;  // magic (6) + version (2) + header length (2)
+  header.append(kAlign - (kPreamble + header.size() + 1) % kAlign, ' ');
+  header += '\n';
+  std::ofstream out(file, std::ios::binary);
+  const auto length = static_cast<std::uint16_t>(header.size());
+  out.write("\x93NUMPY\x01\x00", 8);
+  out.put(static_cast<char>(length & 0xff));
+  out.put(static_cast<char>(length >> 8));
+  out << header;
+  out.write(reinterpret_cast<const char*>(array.ptr<float>()), static_cast<std::streamsize>(array.total() * sizeof(float)));
+  if (!out) throw Error(file.string() + ": cannot write");
+}
+
 // Single images: each on its own (sync, no propagation), `repeat` times for timing.
 std::vector<SegmentedFrame> segment_images(const DynamicOptions& dynamic, const SegmentRunOptions& options,
                                        const std::filesystem::path& masks, std::vector<double>& times) {
@@ -73,6 +93,15 @@ std::vector<SegmentedFrame> segment_images(const DynamicOptions& dynamic, const 
     for (int r = 0; r < options.repeat; ++r) {
       segmentation = source->segment({i, path, image});
       times.push_back(segmentation.milliseconds);
+    }
+    if (options.dump_outputs) {
+      auto* yolo = dynamic_cast<YoloSegMasker*>(source.get());
+      if (!yolo) throw ConfigError("--dump-outputs needs dynamic.source: yolo");
+      const std::filesystem::path raw = masks.parent_path() / "raw";
+      std::filesystem::create_directories(raw);
+      for (const auto& [name, array] : yolo->raw_outputs(image)) {
+        write_npy(raw / (path.stem().string() + "." + name + ".npy"), array);
+      }
     }
     SegmentedFrame entry{i, path.string(), {}, segmentation.instances};
     entry.mask.mask = ExclusionMask(segmentation.dynamic_mask).dilated(dynamic.dilation_px);

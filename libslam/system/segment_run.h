@@ -6,7 +6,8 @@
 //
 // Output folder: masks/<image stem>.png (255 = dynamic, image size; stereo: the rectified left
 // image) and segmentation.json (per frame: which frame's segmentation the mask comes from, times,
-// instances). It is written under <out>.partial and renamed when complete.
+// instances), with --dump-outputs also raw/<image stem>.<output name>.npy (float32, the network's
+// outputs for that image). It is written under <out>.partial and renamed when complete.
 #include <filesystem>
 #include <vector>
 
@@ -20,6 +21,7 @@ struct SegmentRunOptions {
   std::filesystem::path dataset;
   std::size_t max_frames = SIZE_MAX;
   int repeat = 1;  // segment each single image this many times (the median time is reported)
+  bool dump_outputs = false;  // single images, YOLO source: the raw network outputs as <stem>.<output>.npy
 };
 
 struct SegmentRunSummary {

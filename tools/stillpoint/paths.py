@@ -22,6 +22,19 @@ def build_dir() -> Path:
     return Path(os.environ.get(BUILD_ENV, repo_root() / "build"))
 
 
+def segment_binary(required: bool = True) -> Path | None:
+    """The `stillpoint-segment` executable, beside stillpoint-slam."""
+    slam = slam_binary(required)
+    if slam is None:
+        return None
+    candidate = slam.with_name("stillpoint-segment")
+    if candidate.is_file() and os.access(candidate, os.X_OK):
+        return candidate
+    if required:
+        raise StillpointError(f"stillpoint-segment was not found at {candidate}; build it (tools/setup.sh)")
+    return None
+
+
 def slam_binary(required: bool = True) -> Path | None:
     """The `stillpoint-slam` executable: $STILLPOINT_SLAM, else build/bin/stillpoint-slam."""
     candidate = Path(os.environ.get(BINARY_ENV, build_dir() / "bin" / "stillpoint-slam"))
