@@ -22,3 +22,9 @@ orb:
   levels: 8                   # pyramid levels
   ini_fast: 20                # FAST threshold tried first
   min_fast: 7                 # fallback FAST threshold
+dynamic:
+  enabled: false              # set true to mask road users (YOLO11n-seg through OpenCV DNN)
+  model: ../../shared/models/yolo11n-seg-480x640-dq.onnx  # relative to this file
+  classes: [person, bicycle, car, motorcycle, bus, truck]  # parked cars are masked too (as DynaSLAM does)
+  input_width: 640            # [px] network input; KITTI's wide images are letterboxed into it
+  input_height: 480           # [px]

@@ -23,3 +23,9 @@ orb:
   levels: 8                   # pyramid levels
   ini_fast: 20                # FAST threshold tried first
   min_fast: 7                 # fallback FAST threshold
+dynamic:
+  enabled: false              # set true to mask people (YOLO11n-seg through OpenCV DNN)
+  model: ../../shared/models/yolo11n-seg-480x640-dq.onnx  # relative to this file
+  classes: [person]           # COCO names treated as dynamic
+  input_width: 640            # [px] network input (the 480x640 model; other image sizes are letterboxed)
+  input_height: 480           # [px]

@@ -13,6 +13,7 @@ import pytest
 
 from stillpoint.cli.eval import EvalRequest, run_evaluation
 from stillpoint.core.evaluation import EvalOptions
+from stillpoint.paths import segment_binary
 from stillpoint.sim.generate import SimRequest, generate
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -191,9 +192,23 @@ def test_real_euroc_stereo_tracks_all_pairs(binary, shared_datasets, tmp_path):
     assert record["coverage"]["fraction"] == 1.0
 
 
-def test_folder_masks_remove_the_people_and_missing_masks_are_named(binary, tmp_path):
+@pytest.fixture(scope="module")
+def sim_dynamic(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("sim") / "dynamic"
+    generate(SimRequest(out, "dynamic", "tum", frames=60))
+    return out
+
+
+@pytest.fixture(scope="module")
+def sim_dynamic_stereo(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("sim") / "dynamic_stereo"
+    generate(SimRequest(out, "dynamic", "tum", frames=60, stereo=True))
+    return out
+
+
+def test_folder_masks_remove_the_people_and_missing_masks_are_named(binary, sim_dynamic, tmp_path):
     sequence = tmp_path / "dynamic"
-    generate(SimRequest(sequence, "dynamic", "tum", frames=60))
+    shutil.copytree(sim_dynamic, sequence)
     masked = [
         "--set",
         "dynamic.enabled=true",
@@ -248,3 +263,134 @@ def test_yolo_masking_beats_unmasked_on_the_real_bonn_crowd(binary, shared_datas
     assert record["coverage"]["fraction"] == 1.0
     frames = json.loads((tmp_path / "masked" / "run.json").read_text())["frames"]
     assert min(frame["masked_area"] for frame in frames) > 0.0  # people in every frame
+
+
+def mask_scores(
+    truth_folder: Path, mask_folder: Path, min_area: float = 0.02
+) -> tuple[list[float], list[float]]:
+    """Per frame with people covering >= min_area of the image: IoU and recall of the masks."""
+    ious, recalls = [], []
+    for path in sorted(mask_folder.glob("*.png")):
+        truth = cv2.imread(str(truth_folder / path.name), cv2.IMREAD_GRAYSCALE) > 0
+        ours = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE) > 0
+        if truth.mean() < min_area:
+            continue
+        ious.append((truth & ours).sum() / (truth | ours).sum())
+        recalls.append((truth & ours).sum() / truth.sum())
+    return ious, recalls
+
+
+@pytest.mark.parametrize("camera", ["rgbd", "stereo"])
+def test_async_masks_arrive_late_are_carried_to_each_frame_and_clean_the_map(
+    binary, sim_dynamic, sim_dynamic_stereo, tmp_path, camera
+):
+    sequence = sim_dynamic if camera == "rgbd" else sim_dynamic_stereo
+    out = tmp_path / "async"
+    settings = ["dynamic.enabled=true", "dynamic.source=folder", f"dynamic.mask_folder={sequence / 'mask'}"]
+    settings += ["dynamic.policy=async", "dynamic.sequential_lag_frames=4"]
+    slam(
+        binary,
+        sequence / "camera.yaml",
+        sequence,
+        out,
+        "--save-masks",
+        *[a for s in settings for a in ("--set", s)],
+    )
+    frames = json.loads((out / "run.json").read_text())["frames"]
+    sources = [frame["mask_frame"] for frame in frames]
+    assert sources[:7] == [0, 0, 0, 0, 0, 1, 1]  # start-up frame at once, then a worker 4 frames behind
+    # at most a lag while the worker is busy, plus a lag for a kept (keyframe) frame, plus the wait
+    assert all(0 <= index - source <= 3 * 4 for index, source in enumerate(sources))
+    assert sum(frame["times_ms"]["segment"] > 0 for frame in frames) < len(frames) / 3
+    ious, recalls = mask_scores(sequence / "mask", out / "masks")
+    assert len(ious) > 10
+    assert np.median(recalls) > 0.9  # dense flow carries the masks onto the walking people
+    assert all(frame["state"] == "OK" for frame in frames)
+
+
+def test_yolo_masks_match_the_simulators_people(binary, sim_dynamic, shared_datasets, tmp_path):
+    model = shared_datasets.parent / "models" / "yolo11n-seg-480x640-dq.onnx"
+    if not model.is_file():
+        pytest.skip(f"{model} not found")
+    config = tmp_path / "config.yaml"
+    config.write_text(
+        (sim_dynamic / "camera.yaml").read_text()
+        + f"dynamic: {{enabled: true, model: {model}, input_width: 640, input_height: 480}}\n"
+    )
+    result = subprocess.run(
+        [
+            str(segment_binary()),
+            "--config",
+            str(config),
+            "--dataset",
+            str(sim_dynamic),
+            "--out",
+            str(tmp_path / "seg"),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    ious, _ = mask_scores(sim_dynamic / "mask", tmp_path / "seg" / "masks")
+    assert len(ious) > 10
+    assert np.median(ious) >= 0.7  # the issue's target for people covering >= 2 % of the image
+
+
+def test_yolo_masks_on_raw_stereo_come_from_the_rectified_left_image(binary, shared_datasets, tmp_path):
+    model = shared_datasets.parent / "models" / "yolo11n-seg-480x640-dq.onnx"
+    if not model.is_file():
+        pytest.skip(f"{model} not found")
+    dataset = shared_datasets / "euroc_V1_01_easy_micro"
+    out = tmp_path / "euroc"
+    slam(
+        binary,
+        ROOT / "configs" / "euroc.yaml",
+        dataset,
+        out,
+        "--max-frames",
+        "12",
+        "--set",
+        "dynamic.enabled=true",
+        "--save-masks",
+    )
+    frames = json.loads((out / "run.json").read_text())["frames"]
+    assert [frame["mask_frame"] for frame in frames] == list(range(12))  # sync: each frame its own
+    assert all(frame["times_ms"]["segment"] > 0 for frame in frames)
+    first = cv2.imread(str(sorted((out / "masks").glob("*.png"))[0]), cv2.IMREAD_GRAYSCALE)
+    assert first.shape == (480, 752)  # the rectified left image's size
+
+
+def test_async_yolo_masking_on_the_real_bonn_crowd_stays_close_to_sync(binary, shared_datasets, tmp_path):
+    dataset = shared_datasets / "bonn_crowd_busy100"
+    model = shared_datasets.parent / "models" / "yolo11n-seg-480x640-dq.onnx"
+    if not model.is_file():
+        pytest.skip(f"{model} not found")
+    config = ROOT / "configs" / "bonn.yaml"
+    # Threaded and paced like the live camera: segmentation lags, tracking never waits for it.
+    result = subprocess.run(
+        [
+            str(binary),
+            "--config",
+            str(config),
+            "--dataset",
+            str(dataset),
+            "--out",
+            str(tmp_path / "async"),
+            "--realtime",
+            "--set",
+            "dynamic.enabled=true",
+            "--set",
+            "dynamic.policy=async",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    error, _ = ate(dataset / "groundtruth.txt", tmp_path / "async" / "CameraTrajectory.txt", dataset)
+    # measured: 0.015-0.016 m threaded async, 0.0131 m sync, 0.155 m unmasked (raw marker GT)
+    assert error < 0.04
+    frames = json.loads((tmp_path / "async" / "run.json").read_text())["frames"]
+    late = [frame for frame in frames if frame["mask_frame"] < frame["index"]]
+    assert len(late) > len(frames) / 2  # most frames used an older, propagated mask
