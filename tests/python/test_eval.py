@@ -236,3 +236,27 @@ def test_bonn_reference_correction_maps_marker_poses_to_the_camera():
     assert corrected.to_json()["options"]["reference_correction"] == "bonn"
     with pytest.raises(StillpointError, match="reference_correction must be one of"):
         evaluate(marker, exact, EvalOptions(reference_correction="tum"))
+
+
+def test_mask_scores_are_exact_on_known_masks(tmp_path, capsys):
+    import cv2
+
+    (tmp_path / "truth").mkdir()
+    (tmp_path / "ours").mkdir()
+    truth = np.zeros((40, 50), np.uint8)
+    truth[10:30, 10:30] = 3  # an instance value: any non-zero counts
+    ours = np.zeros_like(truth)
+    ours[10:30, 20:40] = 255  # half of the person, and as much background
+    cv2.imwrite(str(tmp_path / "truth" / "a.png"), truth)
+    cv2.imwrite(str(tmp_path / "ours" / "a.png"), ours)
+    cv2.imwrite(str(tmp_path / "truth" / "b.png"), np.zeros_like(truth))  # nobody: skipped
+    cv2.imwrite(str(tmp_path / "ours" / "b.png"), ours)
+    assert main.main(["masks", "score", str(tmp_path / "truth"), str(tmp_path / "ours"), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["frames"] == 1 and summary["skipped_small"] == 1
+    assert summary["iou_median"] == pytest.approx(200 / 600)
+    assert summary["recall_median"] == pytest.approx(0.5)
+    assert summary["precision_median"] == pytest.approx(0.5)
+    (tmp_path / "truth" / "a.png").unlink()
+    assert main.main(["masks", "score", str(tmp_path / "truth"), str(tmp_path / "ours")]) == 1
+    assert "a.png: missing or not a decodable mask image" in capsys.readouterr().err

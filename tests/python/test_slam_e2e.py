@@ -13,6 +13,7 @@ import pytest
 
 from stillpoint.cli.eval import EvalRequest, run_evaluation
 from stillpoint.core.evaluation import EvalOptions
+from stillpoint.core.mask_quality import score_masks
 from stillpoint.paths import segment_binary
 from stillpoint.sim.generate import SimRequest, generate
 
@@ -265,19 +266,10 @@ def test_yolo_masking_beats_unmasked_on_the_real_bonn_crowd(binary, shared_datas
     assert min(frame["masked_area"] for frame in frames) > 0.0  # people in every frame
 
 
-def mask_scores(
-    truth_folder: Path, mask_folder: Path, min_area: float = 0.02
-) -> tuple[list[float], list[float]]:
-    """Per frame with people covering >= min_area of the image: IoU and recall of the masks."""
-    ious, recalls = [], []
-    for path in sorted(mask_folder.glob("*.png")):
-        truth = cv2.imread(str(truth_folder / path.name), cv2.IMREAD_GRAYSCALE) > 0
-        ours = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE) > 0
-        if truth.mean() < min_area:
-            continue
-        ious.append((truth & ours).sum() / (truth | ours).sum())
-        recalls.append((truth & ours).sum() / truth.sum())
-    return ious, recalls
+def mask_scores(truth_folder: Path, mask_folder: Path) -> tuple[list[float], list[float]]:
+    """Per frame with people covering >= 2 % of the image: IoU and recall of the masks."""
+    scores = score_masks(truth_folder, mask_folder, min_area=0.02)
+    return list(scores.iou), list(scores.recall)
 
 
 @pytest.mark.parametrize("camera", ["rgbd", "stereo"])

@@ -7,11 +7,11 @@ import sys
 from collections.abc import Sequence
 
 from stillpoint import __version__
-from stillpoint.cli import bag, bench, compare, doctor, eval, model, run, sim
+from stillpoint.cli import bag, bench, compare, doctor, eval, masks, model, run, sim
 from stillpoint.errors import StillpointError
 
 EXIT_FAILURE = 1
-SUBCOMMANDS = (doctor, run, sim, bag, eval, compare, bench, model)
+SUBCOMMANDS = (doctor, run, sim, bag, eval, compare, bench, model, masks)
 
 
 def build_parser() -> argparse.ArgumentParser:

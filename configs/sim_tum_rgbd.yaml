@@ -1,0 +1,24 @@
+# The simulator's `--camera tum` RGB-D camera (`stillpoint sim --camera tum`): 640x480 at 30 Hz,
+# fx = fy = 525, cx 319.5, cy 239.5, no distortion, depth 0.05-10 m. The same camera as the
+# camera.yaml a generated sequence carries, plus the masking section (for benchmarks).
+dataset:
+  layout: tum
+camera:
+  type: rgbd
+  width: 640                  # [px]
+  height: 480                 # [px]
+  fps: 30.0                   # [Hz]
+  fx: 525.0                   # [px]
+  fy: 525.0                   # [px]
+  cx: 319.5                   # [px]
+  cy: 239.5                   # [px]
+  depth_near: 0.05            # [m] the simulated sensor's range
+  depth_far: 10.0             # [m]
+  depth_factor: 5000.0        # raw depth units per metre (16-bit PNG)
+  virtual_baseline: 0.07      # [m] = the simulated stereo baseline
+dynamic:
+  enabled: false              # set true to mask the simulated people
+  model: ../../shared/models/yolo11n-seg-480x640-dq.onnx  # relative to this file
+  classes: [person]           # COCO names treated as dynamic
+  input_width: 640            # [px] the 480x640 model: a 640x480 image needs no letterbox padding
+  input_height: 480           # [px]

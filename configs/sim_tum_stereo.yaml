@@ -1,0 +1,25 @@
+# The simulator's `--camera tum --stereo` camera: a rectified pair of 640x480 at 30 Hz,
+# fx = fy = 525, cx 319.5, cy 239.5, baseline 0.07 m, in our own layout (docs/formats.md). The
+# same camera as a generated sequence's camera.yaml, plus the masking section (for benchmarks).
+dataset:
+  layout: stillpoint
+  on_bad_frame: stop          # generated data has no bad frames: any is a bug
+camera:
+  type: stereo
+  width: 640                  # [px]
+  height: 480                 # [px]
+  fps: 30.0                   # [Hz]
+  fx: 525.0                   # [px]
+  fy: 525.0                   # [px]
+  cx: 319.5                   # [px]
+  cy: 239.5                   # [px]
+  depth_near: 0.05            # [m] the simulated sensor's range
+  depth_far: 10.0             # [m]
+  rectified: true             # the simulator renders rectified pairs
+  baseline: 0.07              # [m]
+dynamic:
+  enabled: false              # set true to mask the simulated people
+  model: ../../shared/models/yolo11n-seg-480x640-dq.onnx  # relative to this file
+  classes: [person]           # COCO names treated as dynamic
+  input_width: 640            # [px] the 480x640 model: a 640x480 image needs no letterbox padding
+  input_height: 480           # [px]
