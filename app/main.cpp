@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <iostream>
+#include <opencv2/core.hpp>
 #include <opencv2/core/version.hpp>
 
 #include "core/error.h"
@@ -31,6 +32,7 @@ struct Arguments {
   bool sequential = false;
   bool realtime = false;
   bool save_masks = false;
+  int threads = 0;
   std::size_t max_frames = SIZE_MAX;
   std::size_t start_frame = 0;
   bool dry_run = false;
@@ -52,6 +54,9 @@ void add_options(CLI::App& app, Arguments& args) {
                "deliver frames at the pace of their timestamps, like a live camera (threaded runs)")
       ->excludes("--sequential");
   app.add_flag("--save-masks", args.save_masks, "write each frame's exclusion mask to <out>/masks/");
+  app.add_option("--threads", args.threads,
+                 "threads of OpenCV's parallel loops (ORB levels, DNN layers); 0: OpenCV's default (all cores)")
+      ->check(CLI::NonNegativeNumber);
   app.add_option("--max-frames", args.max_frames, "process at most N frames")->check(CLI::PositiveNumber);
   app.add_option("--start-frame", args.start_frame, "skip the first N frames");
   app.add_flag("--dry-run", args.dry_run, "validate the config and every dataset frame, print a summary");
@@ -64,6 +69,7 @@ void add_options(CLI::App& app, Arguments& args) {
 
 int run(const Arguments& args) {
   spdlog::set_level(spdlog::level::from_str(args.log_level));
+  if (args.threads > 0) cv::setNumThreads(args.threads);
   const sp::SlamConfig config = sp::load_config(args.config, args.overrides);
   if (args.print_config) std::cout << sp::config_to_yaml(config);
   if (args.dataset.empty()) {

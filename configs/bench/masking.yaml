@@ -32,7 +32,7 @@ sequences:
     config: ../bonn.yaml
     reference_correction: bonn
 configurations:
-  - name: off
+  - name: "off"
   - name: sync
     set: {dynamic.enabled: true}
   - name: async

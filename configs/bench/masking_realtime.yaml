@@ -18,7 +18,7 @@ sequences:
     dataset: ../../../shared/datasets/bonn_crowd_busy100
     config: ../bonn.yaml
 configurations:
-  - name: off_realtime
+  - name: "off_realtime"
     mode: realtime
   - name: async_realtime
     mode: realtime

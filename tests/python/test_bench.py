@@ -122,6 +122,10 @@ def test_lost_half_shows_in_coverage(tmp_path):
         (lambda t: t.replace("name: noisy", "name: precise"), "configuration name 'precise' is used twice"),
         (lambda t: t.replace("name: noisy", "name: noisy\n    mode: fast"), "configurations[1].mode"),
         (
+            lambda t: t.replace("name: noisy", "name: off"),
+            "configurations[1].name: False is not text; quote it",
+        ),
+        (
             lambda t: t.replace("config: cam.yaml", "config: cam.yaml\n    reference_correction: vicon"),
             "sequences[0].reference_correction",
         ),
@@ -147,7 +151,8 @@ def test_modes_choose_how_the_estimator_runs(tmp_path):
 
     matrix = write_matrix(
         tmp_path,
-        "  - name: seq\n  - name: live\n    mode: realtime\n  - name: free\n    mode: threaded\n",
+        "  - name: seq\n  - name: live\n    mode: realtime\n  - name: free\n    mode: threaded\n"
+        "    args: [--threads, 1]\n",
         repeats=1,
     )
     commands = {
@@ -157,3 +162,4 @@ def test_modes_choose_how_the_estimator_runs(tmp_path):
     assert "--sequential" in commands["seq"] and "--realtime" not in commands["seq"]
     assert "--realtime" in commands["live"] and "--sequential" not in commands["live"]
     assert "--realtime" not in commands["free"] and "--sequential" not in commands["free"]
+    assert commands["free"][-2:] == ["--threads", "1"]

@@ -48,6 +48,7 @@ class Configuration:
     name: str
     overrides: list[str] = field(default_factory=list)
     mode: str = "sequential"  # sequential (deterministic), threaded, or realtime (threaded, paced by stamps)
+    arguments: list[str] = field(default_factory=list)  # extra estimator arguments, e.g. [--threads, "1"]
 
 
 @dataclass
@@ -78,7 +79,7 @@ class RunSpec:
 
 MATRIX_KEYS = {"name", "repeats", "estimator", "timeout_s", "eval", "sequences", "configurations"}
 SEQUENCE_KEYS = {"name", "dataset", "config", "groundtruth", "set", "reference_correction"}
-CONFIGURATION_KEYS = {"name", "set", "mode"}
+CONFIGURATION_KEYS = {"name", "set", "mode", "args"}
 EVAL_KEYS = {"max_diff", "align", "n_to_align", "delta_frames", "delta_seconds", "reference_correction"}
 MODES = {"sequential": ["--sequential"], "threaded": [], "realtime": ["--realtime"]}
 
@@ -136,6 +137,8 @@ def load_matrix(path: Path) -> Matrix:
             problems.append(f"{where}: expected a mapping with name, dataset, config")
             continue
         _unknown(entry, SEQUENCE_KEYS, where, problems)
+        if not isinstance(entry["name"], str):
+            problems.append(f"{where}.name: {entry['name']!r} is not text; quote it")
         dataset = _path(base, entry.get("dataset"), f"{where}.dataset", problems)
         config = _path(base, entry.get("config"), f"{where}.config", problems)
         gt = (
@@ -165,11 +168,25 @@ def load_matrix(path: Path) -> Matrix:
             problems.append(f"{where}: expected a mapping with a name")
             continue
         _unknown(entry, CONFIGURATION_KEYS, where, problems)
+        if not isinstance(entry["name"], str):
+            problems.append(
+                f"{where}.name: {entry['name']!r} is not text; quote it "
+                "(YAML reads off/on/yes/no as true/false)"
+            )
         mode = str(entry.get("mode", "sequential"))
         if mode not in MODES:
             problems.append(f"{where}.mode: expected one of {', '.join(MODES)}, got '{mode}'")
+        arguments = entry.get("args") or []
+        if not isinstance(arguments, list) or not all(isinstance(a, (str, int, float)) for a in arguments):
+            problems.append(f"{where}.args: expected a list of command-line arguments")
+            arguments = []
         configurations.append(
-            Configuration(str(entry["name"]), _overrides(entry.get("set"), where, problems), mode)
+            Configuration(
+                str(entry["name"]),
+                _overrides(entry.get("set"), where, problems),
+                mode,
+                [str(a) for a in arguments],
+            )
         )
     if not sequences and not any(p.startswith("sequences") for p in problems):
         problems.append("sequences: at least one sequence is needed")
@@ -251,6 +268,7 @@ def estimator_command(matrix: Matrix, spec: RunSpec, binary: Path) -> list[str]:
         "--out",
         str(spec.folder),
         *MODES.get(spec.configuration.mode, ["--sequential"]),
+        *spec.configuration.arguments,
     ]
     for override in [*spec.sequence.overrides, *spec.configuration.overrides]:
         command += ["--set", override]
