@@ -24,7 +24,8 @@ orb:
   min_fast: 7                 # fallback FAST threshold
 dynamic:
   enabled: false              # set true to mask road users (YOLO11n-seg through OpenCV DNN)
-  model: ../../shared/models/yolo11n-seg-480x640-dq.onnx  # relative to this file
+  model: ../../shared/models/yolo11n-seg-320-dq.onnx  # relative to this file; 320: the measured default (docs/BENCHMARKS.md)
   classes: [person, bicycle, car, motorcycle, bus, truck]  # parked cars are masked too (as DynaSLAM does)
-  input_width: 640            # [px] network input; KITTI's wide images are letterboxed into it
-  input_height: 480           # [px]
+  input_width: 320            # [px] network input; images are letterboxed into it
+  input_height: 320           # [px] (yolo11n-seg-480x640-dq.onnx: 640 x 480, no padding for 640x480)
+  dilation_px: 5              # [px] masks grow by this much (measured: docs/BENCHMARKS.md)

@@ -19,7 +19,8 @@ camera:
   baseline: 0.07              # [m]
 dynamic:
   enabled: false              # set true to mask the simulated people
-  model: ../../shared/models/yolo11n-seg-480x640-dq.onnx  # relative to this file
+  model: ../../shared/models/yolo11n-seg-320-dq.onnx  # relative to this file; 320: the measured default (docs/BENCHMARKS.md)
   classes: [person]           # COCO names treated as dynamic
-  input_width: 640            # [px] the 480x640 model: a 640x480 image needs no letterbox padding
-  input_height: 480           # [px]
+  input_width: 320            # [px] network input; images are letterboxed into it
+  input_height: 320           # [px] (yolo11n-seg-480x640-dq.onnx: 640 x 480, no padding for 640x480)
+  dilation_px: 5              # [px] masks grow by this much (measured: docs/BENCHMARKS.md)

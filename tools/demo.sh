@@ -18,13 +18,13 @@ SEQUENCE="$ROOT/.cache/default_dynamic_tum_300"
 SLAM="$ROOT/build/bin/stillpoint-slam"
 TOOLS="$ROOT/.venv/bin/stillpoint"
 CONFIG="$ROOT/configs/sim_tum_rgbd.yaml"
-MODEL="$ROOT/../shared/models/yolo11n-seg-480x640-dq.onnx"
+MODEL="$ROOT/../shared/models/yolo11n-seg-320-dq.onnx"
 "$TOOLS" sim --scenario dynamic --camera tum --frames 300 --out "$SEQUENCE" --reuse > /dev/null
 echo "sequence: $SEQUENCE (simulated, dynamic scenario, 300 frames)"
 
 if [[ -f "$MODEL" ]]; then
   MASKING=(--set dynamic.enabled=true)
-  LABEL="masked (YOLO11n-seg 480x640, sync)"
+  LABEL="masked (YOLO11n-seg 320, sync)"
 else
   MASKING=(--set dynamic.enabled=true --set dynamic.source=folder --set "dynamic.mask_folder=$SEQUENCE/mask")
   LABEL="masked (simulator ground-truth masks: $MODEL not found)"

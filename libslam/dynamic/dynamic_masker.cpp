@@ -48,7 +48,8 @@ FrameMask DynamicMasker::mask_for(const FrameImage& frame, const cv::Mat& grey, 
   const CameraPrior camera = prior && older ? prior(source_frame) : std::nullopt;
   const PropagatedMask carried = propagator_.advance(frame.index, grey, camera);
   if (!propagator_.has_mask()) return out;
-  out.mask = ExclusionMask(carried.mask).dilated(options_.dilation_px);
+  // Growing by a disc of r1 and then of r2 is growing by one of r1 + r2.
+  out.mask = ExclusionMask(carried.mask).dilated(options_.dilation_px + (carried.grown ? 0 : carried.margin_px));
   out.propagate_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
   out.source_frame = static_cast<long>(carried.source_frame);
   out.margin_px = carried.margin_px;

@@ -1,7 +1,9 @@
 #pragma once
 // Options of the `dynamic` config section: which pixels are masked as potentially moving.
 // Defaults follow the reference (YOLO11-ORBSLAM3): confidence 0.5, NMS IoU 0.6, mask threshold 0.5,
-// 640 input, people only.
+// 640 input, people only; dilation and the async settings are Stillpoint's measured choices
+// (docs/BENCHMARKS.md, "Dynamic masking"). The configs use the 320 model (same accuracy, 1/3 of
+// the time).
 #include <string>
 #include <vector>
 
@@ -41,9 +43,9 @@ struct DynamicOptions {
   double mask_threshold = 0.5;                   // sigmoid(coefficients . prototypes) threshold
   int input_width = 640;                         // network input width [px], multiple of 32
   int input_height = 640;                        // network input height [px], multiple of 32
-  int dilation_px = 0;                           // grow masks by this many pixels
+  int dilation_px = 5;                           // grow masks by this many pixels
   MaskPropagation propagation = MaskPropagation::Dense;  // async: how an older mask reaches the frame
-  int sequential_lag_frames = 8;                 // async in --sequential runs: frames a mask arrives late
+  int sequential_lag_frames = 4;                 // async in --sequential runs: frames a mask arrives late
   double async_margin_per_frame = 2.0;           // async: an older mask grows this much per frame of age [px]
 
   template <class V>
@@ -63,7 +65,7 @@ struct DynamicOptions {
     v("propagation", propagation, Spec("async: how an older mask is carried to the frame: dense, sparse or none"));
     v("sequential_lag_frames", sequential_lag_frames,
       Spec("async policy in --sequential runs: a segmentation arrives this many frames after its frame "
-           "(deterministic stand-in for the threaded lag; 8 = 240 ms at 30 Hz)")
+           "(deterministic stand-in for the threaded lag; 4 = the 320 model's ~110 ms at 30 Hz)")
           .range(0, 1000));
     v("async_margin_per_frame", async_margin_per_frame,
       Spec("async: an older mask grows by this many pixels per frame of its age").range(0.0, 50.0));

@@ -114,7 +114,8 @@ PropagatedMask MaskPropagator::advance_dense(std::size_t frame, const cv::Mat& g
   const double age = static_cast<double>(frame - source_->frame);
   out.margin_px = complete ? std::min(options_.max_margin_px, static_cast<int>(std::ceil(options_.dense_margin_per_frame * age)))
                            : options_.max_margin_px;
-  out.mask = dilate_disc(full, out.margin_px);
+  out.mask = full;
+  out.grown = false;  // one distance transform for margin and dilation together (DynamicMasker)
   return out;
 }
 

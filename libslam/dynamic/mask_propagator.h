@@ -56,7 +56,8 @@ using CameraPrior = std::optional<cv::Matx33d>;
 struct PropagatedMask {
   cv::Mat mask;               // CV_8UC1, 255 = dynamic, in the current frame; empty before any segmentation
   std::size_t source_frame = 0;
-  int margin_px = 0;          // largest margin added to an instance
+  int margin_px = 0;          // largest margin of an instance
+  bool grown = true;          // false: `mask` is not grown yet, the caller grows it by margin_px (dense)
 };
 
 class MaskPropagator {

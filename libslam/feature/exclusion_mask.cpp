@@ -29,10 +29,18 @@ ExclusionMask ExclusionMask::dilated(int radius) const {
 
 cv::Mat dilate_disc(const cv::Mat& mask, int radius) {
   if (radius <= 0 || mask.empty()) return mask.clone();
-  cv::Mat outside, distance, out;
-  cv::compare(mask, 0, outside, cv::CMP_EQ);  // distance to the nearest set pixel
+  cv::Mat out = cv::Mat::zeros(mask.size(), CV_8UC1);
+  const cv::Rect box = cv::boundingRect(mask);
+  if (box.area() == 0) return out;
+  // Only the set pixels' bounding box grown by the radius can change.
+  const cv::Rect region = cv::Rect(box.x - radius, box.y - radius, box.width + 2 * radius, box.height + 2 * radius) &
+                          cv::Rect(0, 0, mask.cols, mask.rows);
+  cv::Mat outside, distance;
+  cv::compare(mask(region), 0, outside, cv::CMP_EQ);  // distance to the nearest set pixel
   cv::distanceTransform(outside, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE, CV_32F);
-  cv::compare(distance, static_cast<double>(radius) + 1e-3, out, cv::CMP_LE);
+  cv::Mat grown;
+  cv::compare(distance, static_cast<double>(radius) + 1e-3, grown, cv::CMP_LE);
+  grown.copyTo(out(region));
   return out;
 }
 

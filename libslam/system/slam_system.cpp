@@ -102,6 +102,51 @@ void save_mask(const std::filesystem::path& folder, const std::filesystem::path&
   if (!cv::imwrite(file.string(), pixels)) throw Error(file.string() + ": cannot write the mask");
 }
 
+// Frames in order. Threaded runs decode ahead in their own thread (image and depth PNG decoding
+// is ~40 % of a frame's work in the tracking thread otherwise), behind a small bounded queue;
+// sequential runs read in the caller's thread. A reader error reaches the caller in next().
+class FramePrefetcher {
+ public:
+  FramePrefetcher(FrameReader& reader, bool threaded) : reader_(reader), queue_(kAhead) {
+    if (!threaded) return;
+    thread_ = std::thread([this] {
+      try {
+        while (auto frame = reader_.next()) {
+          if (!queue_.push(std::move(*frame))) return;  // the consumer stopped early
+        }
+      } catch (...) {
+        error_ = std::current_exception();
+      }
+      queue_.close();
+    });
+  }
+  ~FramePrefetcher() { stop(); }
+  FramePrefetcher(const FramePrefetcher&) = delete;
+  FramePrefetcher& operator=(const FramePrefetcher&) = delete;
+
+  std::optional<Frame> next() {
+    if (!thread_.joinable()) return reader_.next();
+    std::optional<Frame> frame = queue_.pop();
+    if (!frame) {
+      stop();
+      if (error_) std::rethrow_exception(error_);
+    }
+    return frame;
+  }
+  // Stops and joins the reading thread (then reader.skipped() is final).
+  void stop() {
+    queue_.close();
+    if (thread_.joinable()) thread_.join();
+  }
+
+ private:
+  static constexpr std::size_t kAhead = 3;  // decoded frames waiting at most
+  FrameReader& reader_;
+  BoundedQueue<Frame> queue_;
+  std::exception_ptr error_;
+  std::thread thread_;
+};
+
 // Tracked camera poses of recent frames: the rotation prior of mask propagation (the homography
 // K R K^-1 of the camera's rotation from an earlier frame to the constant-velocity prediction of
 // the current one).
@@ -281,10 +326,11 @@ RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& datas
     });
   }
   FrameReader reader(source, config.dataset.on_bad_frame, options.start_frame, options.max_frames);
+  FramePrefetcher frames(reader, !options.sequential);
   try {
     std::optional<Timestamp> first_stamp;
     const auto playback_start = Clock::now();
-    while (auto frame = reader.next()) {
+    while (auto frame = frames.next()) {
       if (options.realtime) {
         if (!first_stamp) first_stamp = frame->stamp;
         std::this_thread::sleep_until(playback_start + std::chrono::nanoseconds(frame->stamp.ns - first_stamp->ns));
@@ -395,6 +441,7 @@ RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& datas
   if (mapping_thread.joinable()) mapping_thread.join();
   if (mapping_error) std::rethrow_exception(mapping_error);
   summary.frames = records.size();
+  frames.stop();
   summary.skipped_frames = reader.skipped().size();
   summary.maps = atlas.size();
   for (const Map& map : atlas.maps()) {

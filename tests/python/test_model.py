@@ -26,7 +26,8 @@ def segment(tmp_path: Path, model: Path, image: np.ndarray, *settings: str) -> s
     cv2.imwrite(str(tmp_path / "frame.png"), image)
     (tmp_path / "config.yaml").write_text(
         f"camera: {{type: rgbd, width: {size[0]}, height: {size[1]}, fx: 50, fy: 50, cx: 32, cy: 32}}\n"
-        f"dynamic: {{enabled: true, model: {model.name}, input_width: {size[0]}, input_height: {size[1]}}}\n"
+        f"dynamic: {{enabled: true, model: {model.name}, input_width: {size[0]}, input_height: {size[1]}, "
+        "dilation_px: 0}\n"
     )
     command = [
         str(segment_binary()),

@@ -217,6 +217,8 @@ def test_folder_masks_remove_the_people_and_missing_masks_are_named(binary, sim_
         "dynamic.source=folder",
         "--set",
         f"dynamic.mask_folder={sequence / 'mask'}",
+        "--set",
+        "dynamic.dilation_px=0",
     ]
     out = tmp_path / "masked"
     slam(binary, sequence / "camera.yaml", sequence, out, *masked)

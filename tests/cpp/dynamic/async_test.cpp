@@ -177,7 +177,8 @@ std::pair<double, double> carried(MaskPropagation mode, int frames, int camera, 
   for (int f = 1; f <= frames; ++f) out = propagator.advance(static_cast<std::size_t>(f), scene(f, camera, walk).first);
   const cv::Mat truth = scene(frames, camera, walk).second;
   EXPECT_EQ(out.source_frame, 0u);
-  return {iou(truth, out.mask), recall(truth, out.mask)};
+  const cv::Mat mask = out.grown ? out.mask : dilate_disc(out.mask, out.margin_px);
+  return {iou(truth, mask), recall(truth, mask)};
 }
 
 TEST(MaskPropagator, DenseAndSparseFollowAPersonWalkingAgainstTheCameraMotion) {
