@@ -104,7 +104,7 @@ def run_opencv(
         f"cx: {width / 2}, cy: {height / 2}}}\n"
         f"dynamic:\n  enabled: true\n  model: {json.dumps(str(model.resolve()))}\n"
         f"  input_width: {width}\n  input_height: {height}\n"
-        f"  confidence: 0.25\n  nms_iou: 0.45\n  classes: [{', '.join(classes)}]\n"
+        f"  confidence: 0.25\n  nms_iou: 0.45\n  dilation_px: 0\n  classes: [{', '.join(classes)}]\n"
     )
     out = folder / "opencv"
     command = [
