@@ -11,6 +11,7 @@
 #include <opencv2/core/version.hpp>
 
 #include "core/error.h"
+#include "guarded_main.h"
 #include "system/config.h"
 #include "system/dataset_check.h"
 #include "system/slam_system.h"
@@ -20,9 +21,6 @@
 #endif
 
 namespace {
-
-constexpr int kExitUsage = 2;
-constexpr int kExitFailure = 1;
 
 struct Arguments {
   std::string config;
@@ -110,18 +108,5 @@ int main(int argc, char** argv) {
   CLI::App app{"Stillpoint visual SLAM (RGB-D and stereo) with dynamic-object masking"};
   Arguments args;
   add_options(app, args);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : kExitUsage;
-  }
-  try {
-    return run(args);
-  } catch (const sp::Error& e) {
-    std::cerr << "stillpoint-slam: error: " << e.what() << "\n";
-    return kExitFailure;
-  } catch (const std::exception& e) {
-    std::cerr << "stillpoint-slam: internal error: " << e.what() << "\n";
-    return kExitFailure;
-  }
+  return sp::app::guarded_main("stillpoint-slam", app, argc, argv, [&] { return run(args); });
 }

@@ -5,13 +5,11 @@
 #include <iostream>
 
 #include "core/error.h"
+#include "guarded_main.h"
 #include "system/config.h"
 #include "system/segment_run.h"
 
 namespace {
-
-constexpr int kExitUsage = 2;
-constexpr int kExitFailure = 1;
 
 struct Arguments {
   std::string config;
@@ -53,18 +51,5 @@ int main(int argc, char** argv) {
   app.add_option("--max-frames", args.max_frames, "dataset: at most N frames")->check(CLI::PositiveNumber);
   app.add_flag("--dump-outputs", args.dump_outputs, "images: also write the raw network outputs as .npy (raw/)");
   app.add_option("--repeat", args.repeat, "images: segment each this many times (timing)")->check(CLI::PositiveNumber);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : kExitUsage;
-  }
-  try {
-    return run(args);
-  } catch (const sp::Error& e) {
-    std::cerr << "stillpoint-segment: error: " << e.what() << "\n";
-    return kExitFailure;
-  } catch (const std::exception& e) {
-    std::cerr << "stillpoint-segment: internal error: " << e.what() << "\n";
-    return kExitFailure;
-  }
+  return sp::app::guarded_main("stillpoint-segment", app, argc, argv, [&] { return run(args); });
 }

@@ -55,18 +55,21 @@ def ate(groundtruth: Path, estimate: Path, frames: Path | None = None):
     return evaluation.metrics["ape_trans"].stats["rmse"], record
 
 
+def simulated(factory, scenario: str, frames: int, stereo: bool = False) -> Path:
+    """A generated sequence in a module-scoped temporary folder."""
+    out = factory.mktemp("sim") / f"{scenario}_{'stereo' if stereo else 'rgbd'}"
+    generate(SimRequest(out, scenario, "tum", frames=frames, stereo=stereo))
+    return out
+
+
 @pytest.fixture(scope="module")
 def sim_rgbd(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("e2e") / "ideal_rgbd"
-    generate(SimRequest(out, "ideal", "tum", frames=150))
-    return out
+    return simulated(tmp_path_factory, "ideal", 150)
 
 
 @pytest.fixture(scope="module")
 def sim_stereo(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("e2e") / "ideal_stereo"
-    generate(SimRequest(out, "ideal", "tum", frames=150, stereo=True))
-    return out
+    return simulated(tmp_path_factory, "ideal", 150, stereo=True)
 
 
 def test_simulated_rgbd_tracks_every_frame_within_the_ate_threshold(binary, sim_rgbd, tmp_path):
@@ -195,16 +198,12 @@ def test_real_euroc_stereo_tracks_all_pairs(binary, shared_datasets, tmp_path):
 
 @pytest.fixture(scope="module")
 def sim_dynamic(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("sim") / "dynamic"
-    generate(SimRequest(out, "dynamic", "tum", frames=60))
-    return out
+    return simulated(tmp_path_factory, "dynamic", 60)
 
 
 @pytest.fixture(scope="module")
 def sim_dynamic_stereo(tmp_path_factory) -> Path:
-    out = tmp_path_factory.mktemp("sim") / "dynamic_stereo"
-    generate(SimRequest(out, "dynamic", "tum", frames=60, stereo=True))
-    return out
+    return simulated(tmp_path_factory, "dynamic", 60, stereo=True)
 
 
 def test_folder_masks_remove_the_people_and_missing_masks_are_named(binary, sim_dynamic, tmp_path):
