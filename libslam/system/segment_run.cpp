@@ -152,8 +152,14 @@ SegmentRunSummary run_segmentation(const SlamConfig& config, const SegmentRunOpt
   std::filesystem::remove_all(partial);
   std::filesystem::create_directories(partial / "masks");
   std::vector<double> times;
-  const std::vector<SegmentedFrame> entries = options.images.empty() ? segment_dataset(config, options, partial / "masks", times)
-                                                                 : segment_images(config.dynamic, options, partial / "masks", times);
+  std::vector<SegmentedFrame> entries;
+  try {
+    entries = options.images.empty() ? segment_dataset(config, options, partial / "masks", times)
+                                     : segment_images(config.dynamic, options, partial / "masks", times);
+  } catch (...) {
+    std::filesystem::remove_all(partial);  // nothing half-written stays behind
+    throw;
+  }
   SegmentRunSummary summary;
   summary.frames = entries.size();
   summary.median_segment_ms = median(times);

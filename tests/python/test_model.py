@@ -100,7 +100,7 @@ def test_a_model_with_the_wrong_outputs_gets_a_clear_error(tmp_path):
     assert (
         "twenty.onnx" in result.stderr and "means 20 classes; expected the 80 COCO classes" in result.stderr
     )
-    assert not (tmp_path / "out").exists()  # nothing half-written
+    assert not (tmp_path / "out").exists() and not (tmp_path / "out.partial").exists()  # nothing half-written
 
 
 def test_model_check_agrees_on_a_generated_graph_and_flags_disagreement(tmp_path):
