@@ -33,7 +33,9 @@ DynamicMasker::~DynamicMasker() = default;
 
 FrameMask DynamicMasker::mask_for(const FrameImage& frame, const cv::Mat& grey, const PriorLookup& prior) {
   FrameMask out;
-  scheduler_->offer(frame);
+  FrameImage offered = frame;
+  offered.grey = grey;  // the scheduler keeps it for propagation instead of converting again
+  scheduler_->offer(offered);
   if (std::optional<FrameSegmentation> segmentation = scheduler_->take()) {
     out.fresh = true;
     out.segment_ms = segmentation->segmentation.milliseconds;

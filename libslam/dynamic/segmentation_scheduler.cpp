@@ -13,7 +13,7 @@ cv::Mat grey_image(const cv::Mat& image) {
 
 namespace {
 FrameSegmentation segment_frame(MaskSourceBase& source, const FrameImage& frame) {
-  return FrameSegmentation{frame.index, source.segment(frame), grey_image(frame.image)};
+  return FrameSegmentation{frame.index, source.segment(frame), frame.grey.empty() ? grey_image(frame.image) : frame.grey};
 }
 }  // namespace
 

@@ -91,7 +91,7 @@ std::vector<SegmentedFrame> segment_images(const DynamicOptions& dynamic, const 
     if (image.empty()) throw DatasetError(path.string() + ": missing or not a decodable image");
     Segmentation segmentation;
     for (int r = 0; r < options.repeat; ++r) {
-      segmentation = source->segment({i, path, image});
+      segmentation = source->segment({i, path, image, {}});
       times.push_back(segmentation.milliseconds);
     }
     if (options.dump_outputs) {
@@ -126,7 +126,7 @@ std::vector<SegmentedFrame> segment_dataset(const SlamConfig& config, const Segm
   while (auto frame = reader.next()) {
     const cv::Mat image = rig ? rig->rectify_left(frame->image) : frame->image;
     const std::filesystem::path& path = source.index().frames[frame->index].primary;
-    SegmentedFrame entry{frame->index, path.string(), masker.mask_for({frame->index, path, image}, grey_image(image)), {}};
+    SegmentedFrame entry{frame->index, path.string(), masker.mask_for({frame->index, path, image, {}}, grey_image(image)), {}};
     if (entry.mask.fresh) times.push_back(entry.mask.segment_ms);
     write_mask(masks / (path.stem().string() + ".png"), entry.mask, image.size());
     entries.push_back(std::move(entry));

@@ -19,6 +19,7 @@
 #include "core/bounded_queue.h"
 #include "core/error.h"
 #include "dynamic/dynamic_masker.h"
+#include "dynamic/segmentation_scheduler.h"
 #include "feature/measurements.h"
 #include "feature/stereo_matcher.h"
 #include "io/frame_source.h"
@@ -85,13 +86,6 @@ Geometry make_geometry(const CameraOptions& camera) {
   const PinholeOptions& k = g.camera.intrinsics();
   g.model = ProjectionModel{k.fx, k.fy, k.cx, k.cy, k.fx * g.baseline};
   return g;
-}
-
-cv::Mat grey_of(const cv::Mat& image) {
-  if (image.channels() == 1) return image;
-  cv::Mat grey;
-  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  return grey;
 }
 
 void save_mask(const std::filesystem::path& folder, const std::filesystem::path& image, const ExclusionMask& mask,
@@ -341,13 +335,13 @@ RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& datas
       const auto t0 = Clock::now();
       // Stereo: everything, masks included, happens in the rectified left image.
       cv::Mat left, right;
-      if (geometry.rig) geometry.rig->rectify(grey_of(frame->image), grey_of(frame->right), left, right);
-      const cv::Mat grey = geometry.rig ? left : grey_of(frame->image);
+      if (geometry.rig) geometry.rig->rectify(grey_image(frame->image), grey_image(frame->right), left, right);
+      const cv::Mat grey = geometry.rig ? left : grey_image(frame->image);
       ExclusionMask mask;
       if (masker) {
         const auto tm = Clock::now();
         const cv::Mat segmented = geometry.rig ? geometry.rig->rectify_left(frame->image) : frame->image;
-        const FrameMask m = masker->mask_for({frame->index, source.index().frames[frame->index].primary, segmented}, grey,
+        const FrameMask m = masker->mask_for({frame->index, source.index().frames[frame->index].primary, segmented, {}}, grey,
                                              [&](std::size_t from) { return poses.rotation_homography(from, frame->index); });
         mask = m.mask;
         if (!m.source_mask.empty()) {

@@ -75,7 +75,7 @@ class SquareSource final : public MaskSourceBase {
   std::vector<std::size_t> asked_;
 };
 
-FrameImage frame_at(std::size_t i) { return FrameImage{i, "frame.png", cv::Mat(kSize, CV_8UC1, cv::Scalar(100))}; }
+FrameImage frame_at(std::size_t i) { return FrameImage{i, "frame.png", cv::Mat(kSize, CV_8UC1, cv::Scalar(100)), {}}; }
 
 TEST(LaggedScheduler, LagZeroGivesEveryFrameItsOwnSegmentation) {
   SquareSource source;
@@ -244,7 +244,7 @@ TEST(DynamicMasker, NoKeypointFallsInsideTheDilatedMask) {
   options.dilation_px = 4;
   DynamicMasker masker(options, false, std::make_unique<SquareSource>());
   const cv::Mat grey = testing::textured_image(kSize, 5);
-  const FrameMask m = masker.mask_for(FrameImage{6, "f.png", grey}, grey);
+  const FrameMask m = masker.mask_for(FrameImage{6, "f.png", grey, {}}, grey);
   OrbOptions orb;
   orb.n_features = 500;
   const OrbExtractor extractor(orb, PinholeCamera(PinholeOptions{300, 300, 160, 120}, kSize.width, kSize.height));
