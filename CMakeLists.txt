@@ -23,6 +23,7 @@ find_package(Ceres 2.0 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(spdlog REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 
 include(cmake/StillpointHelpers.cmake)

@@ -4,6 +4,8 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <atomic>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <iostream>
@@ -21,6 +23,15 @@
 #endif
 
 namespace {
+
+constexpr int kExitInterrupted = 130;  // 128 + SIGINT, as shells report it
+
+// Raised by SIGINT; the run ends after the current frame and writes its outputs marked incomplete.
+// A lock-free atomic is the one kind of state a signal handler may touch.
+std::atomic<bool> interrupt_requested{false};
+static_assert(std::atomic<bool>::is_always_lock_free);
+
+extern "C" void on_interrupt(int) { interrupt_requested = true; }
 
 struct Arguments {
   std::string config;
@@ -89,10 +100,18 @@ int run(const Arguments& args) {
     run_options.max_frames = args.max_frames;
     run_options.version = STILLPOINT_VERSION;
     run_options.config_text = sp::config_to_yaml(config);
+    run_options.interrupt = &interrupt_requested;
+    std::signal(SIGINT, on_interrupt);
     const sp::RunSummary summary = sp::run_slam(config, args.dataset, run_options);
+    std::signal(SIGINT, SIG_DFL);
     std::printf("frames %zu, tracked %zu, keyframes %zu, points %zu, maps %zu, losses %zu, %.1f s (%.1f fps)\n",
                 summary.frames, summary.tracked, summary.keyframes, summary.points, summary.maps, summary.losses,
                 summary.seconds, summary.frames / std::max(summary.seconds, 1e-9));
+    if (!summary.complete) {
+      std::printf("incomplete run (%s): outputs in %s are marked complete: false\n", summary.reason.c_str(),
+                  args.out.c_str());
+      return kExitInterrupted;
+    }
     std::printf("outputs in %s\n", args.out.c_str());
     return 0;
   }

@@ -1,7 +1,10 @@
 #pragma once
 // A bounded, closable queue between pipeline stages: push blocks while the queue is full, pop
 // blocks while it is empty, close() wakes everyone (pop then drains what is left and returns
-// nullopt at the end). No polling: waits are on condition variables.
+// nullopt at the end). No polling: waits are on condition variables. has_waiting() is a flag
+// that is true exactly while an item waits (kept under the queue's lock), for a consumer's long
+// work that should yield to a newer item (local BA yields to a newer keyframe).
+#include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <mutex>
@@ -20,6 +23,7 @@ class BoundedQueue {
     not_full_.wait(lock, [&] { return closed_ || items_.size() < capacity_; });
     if (closed_) return false;
     items_.push_back(std::move(item));
+    waiting_ = true;
     not_empty_.notify_one();
     return true;
   }
@@ -30,6 +34,7 @@ class BoundedQueue {
     if (items_.empty()) return std::nullopt;
     T item = std::move(items_.front());
     items_.pop_front();
+    waiting_ = !items_.empty();
     not_full_.notify_one();
     return item;
   }
@@ -46,12 +51,15 @@ class BoundedQueue {
     return items_.size();
   }
 
+  const std::atomic<bool>& has_waiting() const { return waiting_; }
+
  private:
   const std::size_t capacity_;
   mutable std::mutex mutex_;
   std::condition_variable not_empty_, not_full_;
   std::deque<T> items_;
   bool closed_ = false;
+  std::atomic<bool> waiting_{false};
 };
 
 }  // namespace sp

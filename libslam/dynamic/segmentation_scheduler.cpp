@@ -1,15 +1,8 @@
 #include "dynamic/segmentation_scheduler.h"
 
-#include <opencv2/imgproc.hpp>
+#include "feature/grey_image.h"
 
 namespace sp {
-
-cv::Mat grey_image(const cv::Mat& image) {
-  if (image.channels() == 1) return image;
-  cv::Mat grey;
-  cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  return grey;
-}
 
 namespace {
 FrameSegmentation segment_frame(MaskSourceBase& source, const FrameImage& frame) {

@@ -86,7 +86,4 @@ class ThreadedScheduler final : public SegmentationScheduler {
   std::thread worker_;
 };
 
-// Grey copy of a BGR or grey image.
-cv::Mat grey_image(const cv::Mat& image);
-
 }  // namespace sp

@@ -1,5 +1,7 @@
 #include "io/frame_source.h"
 
+#include <spdlog/spdlog.h>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -87,7 +89,13 @@ FrameReader::FrameReader(const FrameSource& source, BadFramePolicy policy, std::
     : source_(source),
       policy_(policy),
       next_(std::min(start, source.size())),
-      end_(max_frames >= source.size() - next_ ? source.size() : next_ + max_frames) {}
+      end_(max_frames >= source.size() - next_ ? source.size() : next_ + max_frames) {
+  if (start >= source.size()) {
+    throw DatasetError("start frame " + std::to_string(start) + " is past the end of " +
+                       source.index().root.string() + ": it has " + std::to_string(source.size()) +
+                       " frames (0 to " + std::to_string(source.size() - 1) + ")");
+  }
+}
 
 std::optional<Frame> FrameReader::next() {
   while (next_ < end_) {
@@ -96,6 +104,7 @@ std::optional<Frame> FrameReader::next() {
       return source_.load(i);
     } catch (const DatasetError& e) {
       if (policy_ == BadFramePolicy::Stop) throw;
+      spdlog::warn("skipped frame {}: {}", i, e.what());
       skipped_.emplace_back(e.what());
     }
   }

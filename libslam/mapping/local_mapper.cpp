@@ -1,6 +1,7 @@
 #include "mapping/local_mapper.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <mutex>
 #include <set>
@@ -41,7 +42,9 @@ MappingStats LocalMapper::process(Id keyframe, Map& map, const std::atomic<bool>
     stats.fused = fuse(keyframe, map);
     map.update_connections(keyframe);
   }
+  const auto ba_start = std::chrono::steady_clock::now();
   stats.ba_outliers = local_ba(keyframe, map, stop);
+  stats.ba_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - ba_start).count();
   {
     std::unique_lock lock(map.mutex());
     stats.culled_keyframes = cull_keyframes(keyframe, map);

@@ -32,7 +32,6 @@ PoseResult optimize_pose(const SE3& initial_T_cw, const std::vector<PoseObservat
   if (observations.empty()) throw Error("pose optimisation needs at least one observation");
   PoseBlock pose = pose_to_block(initial_T_cw);
   std::vector<bool> inlier(observations.size(), true);
-  bool converged = false;
   for (int round = 0; round < options.rounds; ++round) {
     const bool robust = round + 1 < options.rounds || options.robust_last_round;
     ceres::Problem::Options problem_options;
@@ -60,7 +59,6 @@ PoseResult optimize_pose(const SE3& initial_T_cw, const std::vector<PoseObservat
     solver.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
     ceres::Solve(solver, &problem, &summary);
-    converged = summary.termination_type == ceres::CONVERGENCE;
     for (std::size_t i = 0; i < observations.size(); ++i) {
       const double threshold = observations[i].measurement.stereo() ? options.chi2_stereo : options.chi2_mono;
       inlier[i] = squared_error(model, observations[i], pose.data()) <= threshold;
@@ -70,7 +68,6 @@ PoseResult optimize_pose(const SE3& initial_T_cw, const std::vector<PoseObservat
   result.T_cw = block_to_pose(pose.data());
   result.inlier = inlier;
   for (bool in : inlier) result.inliers += in ? 1 : 0;
-  result.converged = converged;
   return result;
 }
 

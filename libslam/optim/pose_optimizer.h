@@ -34,7 +34,6 @@ struct PoseResult {
   SE3 T_cw = SE3::Identity();
   std::vector<bool> inlier;  // per observation, after the last round
   std::size_t inliers = 0;
-  bool converged = false;
 };
 
 // Throws Error when there are no observations.

@@ -10,7 +10,7 @@
 #include "dynamic/dynamic_options.h"
 #include "feature/orb_options.h"
 #include "io/dataset_options.h"
-#include "mapping/local_mapper.h"
+#include "mapping/mapping_options.h"
 #include "tracking/tracking_options.h"
 
 namespace sp {

@@ -3,14 +3,16 @@
 #include <algorithm>
 #include <cstdint>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <sstream>
 
 #include "camera/stereo_rig.h"
 #include "core/error.h"
 #include "dynamic/dynamic_masker.h"
 #include "dynamic/yolo_masker.h"
+#include "feature/grey_image.h"
 #include "io/frame_source.h"
+#include "io/run_record.h"
 #include "io/trajectory.h"
 #include "system/dataset_check.h"
 
@@ -31,34 +33,27 @@ double median(std::vector<double> values) {
   return values[values.size() / 2];
 }
 
-std::string json_string(const std::string& text) {
-  std::string out = "\"";
-  for (char c : text) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
+nlohmann::ordered_json entry_json(const SegmentedFrame& e) {
+  nlohmann::ordered_json instances = nlohmann::ordered_json::array();
+  for (const Instance& in : e.instances) {
+    instances.push_back({{"class", in.class_name},
+                         {"score", in.score},
+                         {"box", {in.box.x, in.box.y, in.box.width, in.box.height}},
+                         {"pixels", cv::countNonZero(in.mask)}});
   }
-  return out + "\"";
-}
-
-std::string entry_json(const SegmentedFrame& e) {
-  std::ostringstream json;
-  json << "{\"index\": " << e.index << ", \"image\": " << json_string(e.image) << ", \"mask_frame\": " << e.mask.source_frame
-       << ", \"fresh\": " << (e.mask.fresh ? "true" : "false") << ", \"segment_ms\": " << e.mask.segment_ms
-       << ", \"propagate_ms\": " << e.mask.propagate_ms << ", \"margin_px\": " << e.mask.margin_px
-       << ", \"masked_area\": " << (e.mask.mask.empty() ? 0.0 : e.mask.mask.excluded_fraction()) << ", \"instances\": [";
-  for (std::size_t i = 0; i < e.instances.size(); ++i) {
-    const Instance& in = e.instances[i];
-    json << (i ? ", " : "") << "{\"class\": " << json_string(in.class_name) << ", \"score\": " << in.score
-         << ", \"box\": [" << in.box.x << ", " << in.box.y << ", " << in.box.width << ", " << in.box.height
-         << "], \"pixels\": " << cv::countNonZero(in.mask) << "}";
-  }
-  json << "]}";
-  return json.str();
+  return {{"index", e.index},
+          {"image", e.image},
+          {"mask_frame", e.mask.source_frame},
+          {"fresh", e.mask.fresh},
+          {"segment_ms", e.mask.segment_ms},
+          {"propagate_ms", e.mask.propagate_ms},
+          {"margin_px", e.mask.margin_px},
+          {"masked_area", e.mask.mask.empty() ? 0.0 : e.mask.mask.excluded_fraction()},
+          {"instances", std::move(instances)}};
 }
 
 void write_mask(const std::filesystem::path& file, const FrameMask& mask, cv::Size size) {
-  const cv::Mat pixels = mask.mask.empty() ? cv::Mat(cv::Mat::zeros(size, CV_8UC1)) : mask.mask.pixels();
-  if (!cv::imwrite(file.string(), pixels)) throw Error(file.string() + ": cannot write the mask");
+  write_mask_png(file, mask.mask.empty() ? cv::Mat() : mask.mask.pixels(), size);
 }
 
 // A float32 array as a NumPy .npy file (format 1.0).
@@ -164,16 +159,16 @@ SegmentRunSummary run_segmentation(const SlamConfig& config, const SegmentRunOpt
   summary.frames = entries.size();
   summary.median_segment_ms = median(times);
   for (const SegmentedFrame& e : entries) summary.segmentations += e.mask.fresh ? 1 : 0;
-  std::ostringstream json;
-  json << "{\n  \"format\": \"stillpoint-segmentation\",\n  \"model\": " << json_string(config.dynamic.model.value.string())
-       << ",\n  \"input\": [" << config.dynamic.input_width << ", " << config.dynamic.input_height
-       << "],\n  \"policy\": \"" << enum_to_string(config.dynamic.policy) << "\",\n  \"median_segment_ms\": " << summary.median_segment_ms
-       << ",\n  \"segment_ms\": [";
-  for (std::size_t i = 0; i < times.size(); ++i) json << (i ? ", " : "") << times[i];
-  json << "],\n  \"frames\": [";
-  for (std::size_t i = 0; i < entries.size(); ++i) json << (i ? ",\n    " : "\n    ") << entry_json(entries[i]);
-  json << "\n  ]\n}\n";
-  write_file_atomically(partial / "segmentation.json", json.str());
+  nlohmann::ordered_json frames = nlohmann::ordered_json::array();
+  for (const SegmentedFrame& e : entries) frames.push_back(entry_json(e));
+  const nlohmann::ordered_json json{{"format", "stillpoint-segmentation"},
+                                    {"model", config.dynamic.model.value.string()},
+                                    {"input", {config.dynamic.input_width, config.dynamic.input_height}},
+                                    {"policy", enum_to_string(config.dynamic.policy)},
+                                    {"median_segment_ms", summary.median_segment_ms},
+                                    {"segment_ms", times},
+                                    {"frames", std::move(frames)}};
+  write_file_atomically(partial / "segmentation.json", json.dump(1) + "\n");
   std::filesystem::remove_all(options.out);
   std::filesystem::rename(partial, options.out);
   return summary;

@@ -1,14 +1,20 @@
 #pragma once
-// The SLAM pipeline over a dataset: reader -> features and depth -> tracking -> local mapping,
-// and the outputs (docs/formats.md).
+// A SLAM run over a dataset (docs/architecture.md): the pipeline of stages
 //
-// Threaded mode: tracking runs in the caller's thread and local mapping in its own, joined by a
-// bounded closable queue of keyframe ids; the map is shared through its mutex (short copies and
-// write-backs only). Sequential mode (--sequential) runs the same stages in a fixed order on one
-// thread: every keyframe is mapped before the next frame is tracked, and two runs give
-// byte-identical outputs. --realtime paces the frames by their timestamps (a frame that comes while
-// tracking is still busy waits; none is dropped), so an async segmentation lags by as many frames
-// as it would behind a live camera.
+//   FrameFeed ──Frame──▶ FramePreparation ──PreparedFrame──▶ TrackingStage ──KeyframeJob──▶ MappingStage
+//   (read, decode)       (rectify, mask, extract, depth)     (pose, keyframes)              (local mapping)
+//
+// over one Atlas, and its outputs (trajectories, run.json, map.ply; docs/formats.md). How the
+// stages are run, on one thread in a fixed order (--sequential: byte-identical outputs run after
+// run) or with the reader and local mapping in their own threads, is decided in one place
+// (system/stage_runners.h). --realtime paces the frames by their timestamps (a frame that comes
+// while tracking is still busy waits; none is dropped), so an async segmentation lags by as many
+// frames as it would behind a live camera.
+//
+// Outputs are written on every exit path that has something to write: a run that fails or is
+// interrupted part-way still writes what it tracked, marked `complete: false` with the reason in
+// run.json, and the error is then rethrown.
+#include <atomic>
 #include <filesystem>
 #include <string>
 
@@ -20,13 +26,16 @@ struct RunOptions {
   std::filesystem::path out;
   std::filesystem::path association_file;
   bool sequential = false;
-  bool realtime = false;
-  bool save_masks = false;  // write each frame's exclusion mask to <out>/masks/<image stem>.png  // deliver frames at the pace of their timestamps, like a live camera
+  bool realtime = false;    // deliver frames at the pace of their timestamps, like a live camera
+  bool save_masks = false;  // write each frame's exclusion mask to <out>/masks/<image stem>.png
   std::size_t start_frame = 0;
   std::size_t max_frames = SIZE_MAX;
-  bool progress = true;  // a progress line on stderr
+  bool progress = true;  // a progress line (info log) every few frames
   std::string version = "unknown";
   std::string config_text;  // the resolved configuration, recorded in run.json
+  // Raised (e.g. by a SIGINT handler) to end the run after the current frame; outputs are written
+  // and marked incomplete. May be null.
+  const std::atomic<bool>* interrupt = nullptr;
 };
 
 struct RunSummary {
@@ -38,8 +47,11 @@ struct RunSummary {
   std::size_t losses = 0;
   std::size_t skipped_frames = 0;
   double seconds = 0.0;
+  bool complete = true;  // false: interrupted (see reason); a failed run throws instead
+  std::string reason;
 };
 
+// Throws Error (and subclasses) for bad input; writes the outputs first when frames were processed.
 RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& dataset, const RunOptions& options);
 
 }  // namespace sp

@@ -48,7 +48,6 @@ class Tracker {
 
   // Tracks one frame against the atlas's active map (locks it as needed).
   TrackResult track(TrackingFrame frame, Atlas& atlas);
-  TrackingState state() const { return state_; }
 
  private:
   bool initialize(TrackingFrame& frame, Map& map, TrackResult& result);

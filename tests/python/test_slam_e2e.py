@@ -226,7 +226,7 @@ def test_folder_masks_remove_the_people_and_missing_masks_are_named(binary, sim_
     for frame, mask in zip(frames, masks):
         expected = float((cv2.imread(str(mask), cv2.IMREAD_GRAYSCALE) > 0).mean())
         assert frame["masked_area"] == pytest.approx(expected, abs=1e-6)
-    assert sum(frame["masked_features"] for frame in frames) > 0
+    assert sum(frame["masked_corners"] for frame in frames) > 0
     masks[10].unlink()
     result = subprocess.run(
         [

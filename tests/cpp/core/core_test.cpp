@@ -120,5 +120,18 @@ TEST(BoundedQueue, BlocksWhenFullDrainsAfterCloseAndRefusesLatePushes) {
   EXPECT_FALSE(queue.pop().has_value());
 }
 
+// The flag local BA yields on: true exactly while an item waits, also after popping one of two.
+TEST(BoundedQueue, HasWaitingIsTrueExactlyWhileAnItemWaits) {
+  BoundedQueue<int> queue(4);
+  EXPECT_FALSE(queue.has_waiting());
+  queue.push(1);
+  queue.push(2);
+  EXPECT_TRUE(queue.has_waiting());
+  queue.pop();
+  EXPECT_TRUE(queue.has_waiting());  // the second still waits
+  queue.pop();
+  EXPECT_FALSE(queue.has_waiting());
+}
+
 }  // namespace
 }  // namespace sp

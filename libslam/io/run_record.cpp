@@ -1,0 +1,147 @@
+#include "io/run_record.h"
+
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <sstream>
+#include <system_error>
+
+#include "core/error.h"
+#include "io/trajectory.h"
+
+namespace sp {
+
+namespace {
+
+using nlohmann::ordered_json;
+
+// A timestamp as a JSON number with the dataset's digits (9 decimals from integer nanoseconds).
+ordered_json stamp_number(Timestamp t) { return ordered_json::parse(format_seconds(t)); }
+
+ordered_json frame_json(const FrameRecord& r) {
+  return {{"index", r.index},
+          {"t", stamp_number(r.stamp)},
+          {"state", r.state},
+          {"map", r.map},
+          {"features", r.features},
+          {"with_depth", r.with_depth},
+          {"masked_corners", r.masked_corners},
+          {"masked_area", r.masked_area},
+          {"mask_frame", r.mask_frame},
+          {"mask_margin_px", r.mask_margin_px},
+          {"late_erased_points", r.late_erased},
+          {"matches", r.matches},
+          {"inliers", r.inliers},
+          {"keyframe", r.keyframe},
+          {"times_ms",
+           {{"segment", r.segment_ms},
+            {"mask", r.mask_ms},
+            {"extract", r.extract_ms},
+            {"depth", r.depth_ms},
+            {"track", r.track_ms},
+            {"map", r.map_ms},
+            {"total", r.total_ms}}},
+          {"rss_mb", r.rss_mb}};
+}
+
+ordered_json keyframe_json(const KeyframeRecord& k) {
+  return {{"frame", k.frame},
+          {"map", k.map},
+          {"keyframe", k.keyframe},
+          {"queue", k.queue},
+          {"culled_points", k.culled_points},
+          {"new_points", k.new_points},
+          {"fused_points", k.fused},
+          {"ba_outliers", k.ba_outliers},
+          {"culled_keyframes", k.culled_keyframes},
+          {"times_ms", {{"ba", k.ba_ms}, {"total", k.total_ms}}}};
+}
+
+ordered_json summary_json(const RunRecordSummary& s) {
+  return {{"frames", s.frames},     {"tracked", s.tracked}, {"keyframes", s.keyframes},
+          {"points", s.points},     {"maps", s.maps},       {"main_map", s.main_map},
+          {"losses", s.losses},     {"skipped_frames", s.skipped_frames},
+          {"seconds", s.seconds}};
+}
+
+// One line per frame and keyframe record, so the file reads (and diffs) line by line.
+std::string one_per_line(const std::vector<ordered_json>& items) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < items.size(); ++i) out += (i ? ",\n    " : "\n    ") + items[i].dump();
+  return out + (items.empty() ? "]" : "\n  ]");
+}
+
+}  // namespace
+
+std::string run_record_json(const RunRecord& record) {
+  const ordered_json head{{"format", "stillpoint-run"},
+                          {"version", record.version},
+                          {"mode", record.mode},
+                          {"complete", record.complete},
+                          {"reason", record.reason},
+                          {"config", record.config_text},
+                          {"summary", summary_json(record.summary)},
+                          {"skipped", record.skipped}};
+  std::string out = "{";
+  for (const auto& [key, value] : head.items()) out += "\n  " + ordered_json(key).dump() + ": " + value.dump() + ",";
+  std::vector<ordered_json> frames, keyframes;
+  for (const FrameRecord& r : record.frames) frames.push_back(frame_json(r));
+  for (const KeyframeRecord& k : record.keyframes) keyframes.push_back(keyframe_json(k));
+  out += "\n  \"frames\": " + one_per_line(frames) + ",\n  \"keyframes\": " + one_per_line(keyframes) + "\n}\n";
+  return out;
+}
+
+void write_run_record(const std::filesystem::path& path, const RunRecord& record) {
+  write_file_atomically(path, run_record_json(record));
+}
+
+void write_map_ply(const std::filesystem::path& path, const std::vector<Eigen::Vector3d>& points,
+                   const std::vector<Eigen::Vector3d>& keyframe_centres) {
+  std::ostringstream ply;
+  ply << "ply\nformat ascii 1.0\ncomment Stillpoint map: points, then keyframe centres (red)\nelement vertex "
+      << points.size() + keyframe_centres.size()
+      << "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\n"
+         "property uchar blue\nend_header\n";
+  char line[160];
+  for (const Eigen::Vector3d& p : points) {
+    std::snprintf(line, sizeof(line), "%.6f %.6f %.6f 200 200 200\n", p.x(), p.y(), p.z());
+    ply << line;
+  }
+  for (const Eigen::Vector3d& c : keyframe_centres) {
+    std::snprintf(line, sizeof(line), "%.6f %.6f %.6f 255 0 0\n", c.x(), c.y(), c.z());
+    ply << line;
+  }
+  write_file_atomically(path, ply.str());
+}
+
+void write_mask_png(const std::filesystem::path& path, const cv::Mat& mask, cv::Size size) {
+  std::error_code error;
+  std::filesystem::create_directories(path.parent_path(), error);
+  const cv::Mat pixels = mask.empty() ? cv::Mat(cv::Mat::zeros(size, CV_8UC1)) : mask;
+  bool written = false;
+  try {
+    written = cv::imwrite(path.string(), pixels);
+  } catch (const cv::Exception& e) {
+    throw Error(path.string() + ": cannot write the mask: " + e.what());
+  }
+  if (!written) throw Error(path.string() + ": cannot write the mask");
+}
+
+void prepare_output_folder(const std::filesystem::path& folder) {
+  std::error_code error;
+  std::filesystem::create_directories(folder, error);
+  if (error || !std::filesystem::is_directory(folder)) {
+    throw Error(folder.string() + ": cannot create the output folder" + (error ? ": " + error.message() : ""));
+  }
+  const std::filesystem::path probe = folder / ".stillpoint-write-test";
+  {
+    std::ofstream out(probe);
+    if (!out || !(out << "ok") || !out.flush()) {
+      throw Error(folder.string() + ": the output folder is not writable");
+    }
+  }
+  std::filesystem::remove(probe, error);
+}
+
+}  // namespace sp

@@ -1,0 +1,83 @@
+#pragma once
+// What a SLAM run writes besides its trajectories (docs/formats.md): run.json (the run record:
+// resolved config, summary, one record per frame and per keyframe mapped), map.ply (points and
+// keyframe centres) and the saved exclusion masks. Plain data in, files out: this module knows
+// nothing of maps or trackers, so the system assembles the records and io only writes them.
+//
+// run.json is written with nlohmann-json (the one JSON encoder of the C++ code). A run that did
+// not finish (an error, an interrupt) is still written, with `complete: false` and the reason, so
+// partial output never looks complete.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "core/timestamp.h"
+
+namespace sp {
+
+// One tracked (or not) frame.
+struct FrameRecord {
+  std::size_t index = 0;
+  Timestamp stamp;
+  std::string state;     // tracking state (NOT_INITIALIZED, OK, RECENTLY_LOST, LOST)
+  std::size_t map = 0;   // the atlas map the frame was tracked in
+  std::size_t features = 0, with_depth = 0, matches = 0, inliers = 0;
+  std::size_t masked_corners = 0;  // FAST corners the exclusion mask removed (all levels, before distribution)
+  double masked_area = 0.0;        // share of the image excluded
+  long mask_frame = -1;            // the frame whose segmentation gave this frame's mask; -1 none
+  int mask_margin_px = 0;          // propagation margin of that mask
+  std::size_t late_erased = 0;     // map points erased when a keyframe's own (late) segmentation arrived
+  bool keyframe = false;
+  double segment_ms = 0;  // the segmentation that arrived at this frame (its own frame's when sync)
+  double mask_ms = 0, extract_ms = 0, depth_ms = 0, track_ms = 0, map_ms = 0, total_ms = 0;
+  double rss_mb = 0;  // resident memory after the frame
+};
+
+// One keyframe through local mapping.
+struct KeyframeRecord {
+  std::size_t frame = 0;  // the frame it was made from
+  std::size_t map = 0;
+  std::int64_t keyframe = -1;
+  std::size_t queue = 0;  // keyframes still waiting for local mapping when this one started
+  std::size_t culled_points = 0, new_points = 0, fused = 0, ba_outliers = 0, culled_keyframes = 0;
+  double ba_ms = 0, total_ms = 0;
+};
+
+struct RunRecordSummary {
+  std::size_t frames = 0, tracked = 0, keyframes = 0, points = 0, maps = 0, main_map = 0, losses = 0;
+  std::size_t skipped_frames = 0;
+  double seconds = 0.0;
+};
+
+struct RunRecord {
+  std::string version;
+  std::string mode;         // sequential or threaded
+  std::string config_text;  // the resolved configuration (YAML)
+  bool complete = true;
+  std::string reason;       // why the run ended early (complete == false)
+  RunRecordSummary summary;
+  std::vector<std::string> skipped;  // "file: reason" of each frame skipped under on_bad_frame: skip
+  std::vector<FrameRecord> frames;
+  std::vector<KeyframeRecord> keyframes;
+};
+
+// The run record as JSON text (what write_run_record writes).
+std::string run_record_json(const RunRecord& record);
+void write_run_record(const std::filesystem::path& path, const RunRecord& record);
+
+// ASCII PLY: points in grey, then keyframe centres in red.
+void write_map_ply(const std::filesystem::path& path, const std::vector<Eigen::Vector3d>& points,
+                   const std::vector<Eigen::Vector3d>& keyframe_centres);
+
+// An exclusion mask as an 8-bit PNG (255 = excluded); an empty mask is written as all zeros of `size`.
+void write_mask_png(const std::filesystem::path& path, const cv::Mat& mask, cv::Size size);
+
+// Creates `folder` (and parents) and checks that a file can be written in it; throws Error naming
+// the folder otherwise. Called before any work, so a run fails early instead of at its end.
+void prepare_output_folder(const std::filesystem::path& folder);
+
+}  // namespace sp

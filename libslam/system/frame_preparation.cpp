@@ -1,0 +1,90 @@
+#include "system/frame_preparation.h"
+
+#include <chrono>
+
+#include "feature/grey_image.h"
+
+namespace sp {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double milliseconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+StereoMatchOptions stereo_options(const CameraOptions& camera) {
+  StereoMatchOptions options;
+  options.min_depth = camera.depth_near;
+  options.max_depth = camera.depth_far;
+  return options;
+}
+
+}  // namespace
+
+FramePreparation::FramePreparation(const SlamConfig& config, const RunGeometry& geometry,
+                                   const OrbExtractor& extractor, const FrameSource& source, DynamicMasker* masker,
+                                   const PoseHistory& poses, std::filesystem::path mask_folder)
+    : geometry_(geometry),
+      extractor_(extractor),
+      source_(source),
+      masker_(masker),
+      poses_(poses),
+      mask_folder_(std::move(mask_folder)),
+      depth_model_(DepthModel::from_rgbd(config.camera)) {
+  if (geometry.rig) stereo_matcher_.emplace(stereo_options(config.camera), geometry.model.bf, extractor.scales());
+}
+
+void FramePreparation::mask(const Frame& frame, const cv::Mat& grey, PreparedFrame& out, ExclusionMask& mask) const {
+  const auto start = Clock::now();
+  const cv::Mat segmented = geometry_.rig ? geometry_.rig->rectify_left(frame.image) : frame.image;
+  const std::filesystem::path& image_file = source_.index().frames[frame.index].primary;
+  const FrameMask m = masker_->mask_for({frame.index, image_file, segmented, {}}, grey, [&](std::size_t from) {
+    return poses_.rotation_homography(from, frame.index);
+  });
+  mask = m.mask;
+  if (!m.source_mask.empty()) {
+    out.late_frame = m.source_frame;
+    out.late_mask = m.source_mask;
+  }
+  if (!mask_folder_.empty()) {
+    write_mask_png(mask_folder_ / (image_file.stem().string() + ".png"), mask.empty() ? cv::Mat() : mask.pixels(),
+                   grey.size());
+  }
+  FrameRecord& record = out.record;
+  record.masked_area = mask.empty() ? 0.0 : mask.excluded_fraction();
+  record.mask_frame = m.source_frame;
+  record.mask_margin_px = m.margin_px;
+  record.segment_ms = m.segment_ms;
+  record.mask_ms = milliseconds(start, Clock::now());
+}
+
+PreparedFrame FramePreparation::process(const Frame& frame) const {
+  PreparedFrame out;
+  FrameRecord& record = out.record;
+  record.index = frame.index;
+  record.stamp = frame.stamp;
+  cv::Mat left, right;
+  if (geometry_.rig) geometry_.rig->rectify(grey_image(frame.image), grey_image(frame.right), left, right);
+  const cv::Mat grey = geometry_.rig ? left : grey_image(frame.image);
+  ExclusionMask exclusion;
+  if (masker_) mask(frame, grey, out, exclusion);
+  TrackingFrame& tracking = out.tracking;
+  tracking.index = frame.index;
+  tracking.stamp = frame.stamp;
+  const auto extract_start = Clock::now();
+  tracking.features = extractor_.extract(grey, exclusion);
+  const FeatureSet right_features = geometry_.rig ? extractor_.extract(right) : FeatureSet{};
+  record.extract_ms = milliseconds(extract_start, Clock::now());
+  const auto depth_start = Clock::now();
+  tracking.depth = stereo_matcher_ ? stereo_matcher_->match(tracking.features, right_features)
+                                   : rgbd_measurements(tracking.features, frame.depth, depth_model_);
+  record.depth_ms = milliseconds(depth_start, Clock::now());
+  record.features = tracking.features.size();
+  record.masked_corners = tracking.features.masked_out;
+  record.with_depth = tracking.depth.matched();
+  return out;
+}
+
+}  // namespace sp

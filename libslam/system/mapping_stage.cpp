@@ -1,0 +1,43 @@
+#include "system/mapping_stage.h"
+
+#include <chrono>
+
+namespace sp {
+
+MappingStage::MappingStage(const MappingOptions& options, const RunGeometry& geometry, std::vector<double> scales,
+                           Atlas& atlas)
+    : options_(options), geometry_(geometry), scales_(std::move(scales)), atlas_(atlas) {}
+
+LocalMapper& MappingStage::mapper(std::size_t map) {
+  while (mappers_.size() <= map) {
+    mappers_.push_back(std::make_unique<LocalMapper>(options_, geometry_.model, geometry_.camera, scales_));
+  }
+  return *mappers_[map];
+}
+
+void MappingStage::process(const KeyframeJob& job, const std::atomic<bool>* newer_waiting, std::size_t queue) {
+  const auto start = std::chrono::steady_clock::now();
+  const MappingStats stats = mapper(job.map).process(job.keyframe, atlas_.map(job.map), newer_waiting);
+  KeyframeRecord record;
+  record.frame = job.frame;
+  record.map = job.map;
+  record.keyframe = job.keyframe;
+  record.queue = queue;
+  record.culled_points = stats.culled_points;
+  record.new_points = stats.new_points;
+  record.fused = stats.fused;
+  record.ba_outliers = stats.ba_outliers;
+  record.culled_keyframes = stats.culled_keyframes;
+  record.ba_ms = stats.ba_ms;
+  record.total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  records_.push_back(record);
+}
+
+std::vector<std::map<Id, std::pair<Id, SE3>>> MappingStage::retired(std::size_t maps) const {
+  std::vector<std::map<Id, std::pair<Id, SE3>>> out;
+  for (const auto& m : mappers_) out.push_back(m->retired());
+  while (out.size() < maps) out.emplace_back();
+  return out;
+}
+
+}  // namespace sp

@@ -1,0 +1,67 @@
+#include "system/tracking_stage.h"
+
+#include <chrono>
+#include <mutex>
+#include <shared_mutex>
+
+namespace sp {
+
+TrackingStage::TrackingStage(const SlamConfig& config, const RunGeometry& geometry, const std::vector<double>& scales,
+                             Atlas& atlas, PoseHistory& poses, DynamicMasker* masker)
+    : tracker_(config.tracking, geometry.model, geometry.camera, geometry.close_depth, scales),
+      atlas_(atlas),
+      poses_(poses),
+      masker_(masker) {}
+
+// A keyframe's own segmentation arrived late: its keypoints on people leave the map (only while
+// its map is still the active one).
+std::size_t TrackingStage::erase_late_dynamic(const PreparedFrame& frame) {
+  if (frame.late_mask.empty()) return 0;
+  const auto it = keyframe_of_frame_.find(static_cast<std::size_t>(frame.late_frame));
+  if (it == keyframe_of_frame_.end() || it->second.first + 1 != atlas_.size()) return 0;
+  std::unique_lock lock(atlas_.active().mutex());
+  return atlas_.active().mark_dynamic(it->second.second, frame.late_mask);
+}
+
+void TrackingStage::place(const TrackResult& result, const Timestamp& stamp) {
+  FramePlacement placement;
+  placement.stamp = stamp;
+  placement.map = atlas_.size() - 1;
+  std::shared_lock lock(atlas_.active().mutex());
+  if (const KeyFrame* reference = atlas_.active().keyframe(result.reference)) {
+    placement.reference = result.reference;
+    placement.T_cr = result.T_cw * reference->T_cw.inverse();
+  }
+  placements_.push_back(placement);
+}
+
+TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_queue) {
+  TrackedFrame out;
+  FrameRecord& record = out.record;
+  record = frame.record;
+  record.late_erased = erase_late_dynamic(frame);
+  const std::size_t index = frame.tracking.index;
+  const Timestamp stamp = frame.tracking.stamp;
+  frame.tracking.mapping_queue = mapping_queue;
+  const auto start = std::chrono::steady_clock::now();
+  const TrackResult result = tracker_.track(std::move(frame.tracking), atlas_);
+  record.track_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  if (result.new_map) ++losses_;
+  record.state = to_string(result.state);
+  record.map = atlas_.size() - 1;
+  record.matches = result.matches;
+  record.inliers = result.inliers;
+  record.keyframe = result.new_keyframe != kNoId;
+  if (result.state == TrackingState::Ok) {
+    poses_.add(index, result.T_cw);
+    place(result, stamp);
+  }
+  if (result.new_keyframe != kNoId) {
+    keyframe_of_frame_[index] = {atlas_.size() - 1, result.new_keyframe};
+    if (masker_) masker_->keep(index);
+    out.keyframe = KeyframeJob{atlas_.size() - 1, result.new_keyframe, index};
+  }
+  return out;
+}
+
+}  // namespace sp

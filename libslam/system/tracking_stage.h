@@ -1,0 +1,63 @@
+#pragma once
+// Stage 2 of the pipeline: a prepared frame -> its pose in the atlas's active map, and a keyframe
+// for local mapping when tracking makes one. Besides the Tracker it keeps the run's per-frame
+// bookkeeping: where each tracked frame sits relative to its reference keyframe (the trajectory
+// is written from these at the end, so later map corrections reach every frame), the pose
+// history of mask propagation, and which frames became keyframes (a keyframe's own late
+// segmentation erases its points on people).
+#include <map>
+#include <optional>
+#include <vector>
+
+#include "dynamic/dynamic_masker.h"
+#include "dynamic/pose_history.h"
+#include "system/frame_preparation.h"
+#include "tracking/tracker.h"
+
+namespace sp {
+
+// A keyframe handed to local mapping.
+struct KeyframeJob {
+  std::size_t map = 0;
+  Id keyframe = kNoId;
+  std::size_t frame = 0;
+};
+
+// Where a tracked frame is: its pose relative to its reference keyframe in map `map`.
+struct FramePlacement {
+  Timestamp stamp;
+  std::size_t map = 0;
+  Id reference = kNoId;
+  SE3 T_cr = SE3::Identity();
+};
+
+struct TrackedFrame {
+  FrameRecord record;
+  std::optional<KeyframeJob> keyframe;
+};
+
+class TrackingStage {
+ public:
+  TrackingStage(const SlamConfig& config, const RunGeometry& geometry, const std::vector<double>& scales,
+                Atlas& atlas, PoseHistory& poses, DynamicMasker* masker);
+  // mapping_queue: keyframes waiting for local mapping (the keyframe policy takes it into account).
+  TrackedFrame process(PreparedFrame frame, std::size_t mapping_queue);
+
+  const std::vector<FramePlacement>& placements() const { return placements_; }
+  std::size_t tracked() const { return placements_.size(); }
+  std::size_t losses() const { return losses_; }
+
+ private:
+  std::size_t erase_late_dynamic(const PreparedFrame& frame);
+  void place(const TrackResult& result, const Timestamp& stamp);
+
+  Tracker tracker_;
+  Atlas& atlas_;
+  PoseHistory& poses_;
+  DynamicMasker* masker_;
+  std::map<std::size_t, std::pair<std::size_t, Id>> keyframe_of_frame_;  // frame index -> (map, keyframe)
+  std::vector<FramePlacement> placements_;
+  std::size_t losses_ = 0;
+};
+
+}  // namespace sp
