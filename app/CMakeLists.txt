@@ -4,5 +4,5 @@ target_compile_definitions(stillpoint-slam PRIVATE STILLPOINT_VERSION="${PROJECT
 stillpoint_apply_defaults(stillpoint-slam)
 
 add_executable(stillpoint-segment segment_main.cpp)
-target_link_libraries(stillpoint-segment PRIVATE stillpoint::system CLI11::CLI11)
+target_link_libraries(stillpoint-segment PRIVATE stillpoint::system CLI11::CLI11 spdlog::spdlog)
 stillpoint_apply_defaults(stillpoint-segment)

@@ -70,16 +70,16 @@ void add_options(CLI::App& app, Arguments& args) {
   app.add_option("--start-frame", args.start_frame, "skip the first N frames");
   app.add_flag("--dry-run", args.dry_run, "validate the config and every dataset frame, print a summary");
   app.add_flag("--print-config", args.print_config, "print the resolved configuration as YAML");
-  app.add_option("--log-level", args.log_level, "trace, debug, info, warn, error or off")
-      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
+  sp::app::add_log_level_option(app, args.log_level);
   app.set_version_flag("--version", std::string("stillpoint-slam ") + STILLPOINT_VERSION +
                                         "\nOpenCV " + CV_VERSION);
 }
 
 int run(const Arguments& args) {
-  spdlog::set_level(spdlog::level::from_str(args.log_level));
+  sp::app::set_log_level(args.log_level);
   if (args.threads > 0) cv::setNumThreads(args.threads);
   const sp::SlamConfig config = sp::load_config(args.config, args.overrides);
+  for (const std::string& note : sp::ignored_settings(config)) spdlog::warn("{}: {}", args.config, note);
   if (args.print_config) std::cout << sp::config_to_yaml(config);
   if (args.dataset.empty()) {
     if (args.print_config) return 0;
@@ -117,7 +117,7 @@ int run(const Arguments& args) {
   }
   const sp::DatasetSummary summary = sp::check_dataset(config, args.dataset, check_options);
   for (const std::string& problem : summary.problems) spdlog::warn("skipped: {}", problem);
-  std::cout << sp::format_summary(summary);
+  std::cout << sp::format_summary(summary) << sp::describe_masking(config.dynamic);
   return 0;
 }
 

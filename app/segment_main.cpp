@@ -20,9 +20,11 @@ struct Arguments {
   std::size_t max_frames = SIZE_MAX;
   int repeat = 1;
   bool dump_outputs = false;
+  std::string log_level = "info";
 };
 
 int run(const Arguments& args) {
+  sp::app::set_log_level(args.log_level);
   const sp::SlamConfig config = sp::load_config(args.config, args.overrides);
   sp::SegmentRunOptions options;
   options.out = args.out;
@@ -46,10 +48,15 @@ int main(int argc, char** argv) {
       ->required();
   app.add_option("--set", args.overrides, "override a config value, KEY=VALUE (repeatable)");
   app.add_option("--image", args.images, "image file(s), each segmented on its own");
-  app.add_option("--dataset", args.dataset, "dataset folder, segmented the way a --sequential SLAM run sees it");
+  CLI::Option* dataset =
+      app.add_option("--dataset", args.dataset, "dataset folder, segmented the way a --sequential SLAM run sees it");
   app.add_option("--out", args.out, "output folder (masks/ and segmentation.json)")->required();
   app.add_option("--max-frames", args.max_frames, "dataset: at most N frames")->check(CLI::PositiveNumber);
-  app.add_flag("--dump-outputs", args.dump_outputs, "images: also write the raw network outputs as .npy (raw/)");
-  app.add_option("--repeat", args.repeat, "images: segment each this many times (timing)")->check(CLI::PositiveNumber);
+  app.add_flag("--dump-outputs", args.dump_outputs, "images: also write the raw network outputs as .npy (raw/)")
+      ->excludes(dataset);
+  app.add_option("--repeat", args.repeat, "images: segment each this many times (timing)")
+      ->check(CLI::PositiveNumber)
+      ->excludes(dataset);
+  sp::app::add_log_level_option(app, args.log_level);
   return sp::app::guarded_main("stillpoint-segment", app, argc, argv, [&] { return run(args); });
 }

@@ -24,7 +24,7 @@ orb:
   ini_fast: 20                # FAST threshold tried first
   min_fast: 7                 # fallback FAST threshold
 dynamic:
-  enabled: false              # set true to mask people (YOLO11n-seg through OpenCV DNN)
+  enabled: true               # on by default; run unmasked with --set dynamic.enabled=false
   model: ../../shared/models/yolo11n-seg-320-dq.onnx  # relative to this file; 320: the measured default (docs/BENCHMARKS.md)
   classes: [person]           # COCO names treated as dynamic
   input_width: 320            # [px] network input; images are letterboxed into it

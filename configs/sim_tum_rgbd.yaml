@@ -17,7 +17,7 @@ camera:
   depth_factor: 5000.0        # raw depth units per metre (16-bit PNG)
   virtual_baseline: 0.07      # [m] = the simulated stereo baseline
 dynamic:
-  enabled: false              # set true to mask the simulated people
+  enabled: true               # on by default; run unmasked with --set dynamic.enabled=false
   model: ../../shared/models/yolo11n-seg-320-dq.onnx  # relative to this file; 320: the measured default (docs/BENCHMARKS.md)
   classes: [person]           # COCO names treated as dynamic
   input_width: 320            # [px] network input; images are letterboxed into it

@@ -23,14 +23,14 @@ MODEL="$ROOT/../shared/models/yolo11n-seg-320-dq.onnx"
 echo "sequence: $SEQUENCE (simulated, dynamic scenario, 300 frames)"
 
 if [[ -f "$MODEL" ]]; then
-  MASKING=(--set dynamic.enabled=true)
+  MASKING=()  # the config masks with YOLO by default
   LABEL="masked (YOLO11n-seg 320, sync)"
 else
   MASKING=(--set dynamic.enabled=true --set dynamic.source=folder --set "dynamic.mask_folder=$SEQUENCE/mask")
   LABEL="masked (simulator ground-truth masks: $MODEL not found)"
 fi
 echo "run 1: unmasked"
-"$SLAM" --config "$CONFIG" --dataset "$SEQUENCE" --out "$OUT/unmasked" --sequential
+"$SLAM" --config "$CONFIG" --dataset "$SEQUENCE" --out "$OUT/unmasked" --sequential --set dynamic.enabled=false
 echo "run 2: $LABEL"
 "$SLAM" --config "$CONFIG" --dataset "$SEQUENCE" --out "$OUT/slam" --sequential "${MASKING[@]}"
 echo

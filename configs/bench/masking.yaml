@@ -33,6 +33,7 @@ sequences:
     reference_correction: bonn
 configurations:
   - name: "off"
+    set: {dynamic.enabled: false}
   - name: sync
     set: {dynamic.enabled: true}
   - name: async

@@ -14,15 +14,19 @@ sequences:
     dataset: ../../../shared/datasets/bonn_crowd_busy100
     config: ../bonn.yaml
 configurations:
+  # Each entry names its model and input; `set:` paths are relative to this file.
   - name: yolo320
-    set: {dynamic.enabled: true, dynamic.model: ../../shared/models/yolo11n-seg-320-dq.onnx, dynamic.input_width: 320, dynamic.input_height: 320}
+    set: {dynamic.enabled: true, dynamic.model: ../../../shared/models/yolo11n-seg-320-dq.onnx, dynamic.input_width: 320, dynamic.input_height: 320}
   - name: yolo480x640
-    set: {dynamic.enabled: true}
+    set: {dynamic.enabled: true, dynamic.model: ../../../shared/models/yolo11n-seg-480x640-dq.onnx, dynamic.input_width: 640, dynamic.input_height: 480}
   - name: yolo640
-    set: {dynamic.enabled: true, dynamic.model: ../../shared/models/yolo11n-seg-640-dq.onnx, dynamic.input_width: 640, dynamic.input_height: 640}
-  - name: dilate2
+    set: {dynamic.enabled: true, dynamic.model: ../../../shared/models/yolo11n-seg-640-dq.onnx, dynamic.input_width: 640, dynamic.input_height: 640}
+  # Dilation with the default model (320): 0 / 2 / 5 (the default) / 10 px.
+  - name: dilate0_320
+    set: {dynamic.enabled: true, dynamic.dilation_px: 0}
+  - name: dilate2_320
     set: {dynamic.enabled: true, dynamic.dilation_px: 2}
-  - name: dilate5
+  - name: dilate5_320
     set: {dynamic.enabled: true, dynamic.dilation_px: 5}
-  - name: dilate10
+  - name: dilate10_320
     set: {dynamic.enabled: true, dynamic.dilation_px: 10}

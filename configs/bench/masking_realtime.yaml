@@ -20,6 +20,7 @@ sequences:
 configurations:
   - name: "off_realtime"
     mode: realtime
+    set: {dynamic.enabled: false}
   - name: async_realtime
     mode: realtime
     set: {dynamic.enabled: true, dynamic.policy: async}

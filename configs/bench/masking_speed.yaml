@@ -12,28 +12,27 @@ sequences:
     dataset: ../../../shared/datasets/bonn_crowd_busy100
     config: ../bonn.yaml
 configurations:
+  # `set:` paths are relative to this file.
   - name: async480x640_live
     mode: realtime
-    set: {dynamic.enabled: true, dynamic.policy: async}
+    set: {dynamic.enabled: true, dynamic.policy: async, dynamic.model: ../../../shared/models/yolo11n-seg-480x640-dq.onnx, dynamic.input_width: 640, dynamic.input_height: 480}
   - name: async480x640_live_1thread
     mode: realtime
     args: [--threads, 1]
-    set: {dynamic.enabled: true, dynamic.policy: async}
+    set: {dynamic.enabled: true, dynamic.policy: async, dynamic.model: ../../../shared/models/yolo11n-seg-480x640-dq.onnx, dynamic.input_width: 640, dynamic.input_height: 480}
   - name: async320_live
     mode: realtime
-    set: {dynamic.enabled: true, dynamic.policy: async, dynamic.model: ../../shared/models/yolo11n-seg-320-dq.onnx,
-          dynamic.input_width: 320, dynamic.input_height: 320}
+    set: {dynamic.enabled: true, dynamic.policy: async}
   - name: async320_live_1thread
     mode: realtime
     args: [--threads, 1]
-    set: {dynamic.enabled: true, dynamic.policy: async, dynamic.model: ../../shared/models/yolo11n-seg-320-dq.onnx,
-          dynamic.input_width: 320, dynamic.input_height: 320}
+    set: {dynamic.enabled: true, dynamic.policy: async}
   - name: async480x640_fast
     mode: threaded
-    set: {dynamic.enabled: true, dynamic.policy: async}
+    set: {dynamic.enabled: true, dynamic.policy: async, dynamic.model: ../../../shared/models/yolo11n-seg-480x640-dq.onnx, dynamic.input_width: 640, dynamic.input_height: 480}
   - name: async320_fast
     mode: threaded
-    set: {dynamic.enabled: true, dynamic.policy: async, dynamic.model: ../../shared/models/yolo11n-seg-320-dq.onnx,
-          dynamic.input_width: 320, dynamic.input_height: 320}
+    set: {dynamic.enabled: true, dynamic.policy: async}
   - name: off_fast
     mode: threaded
+    set: {dynamic.enabled: false}

@@ -46,7 +46,11 @@ void DynamicOptions::check(Issues& issues, const std::string& prefix) const {
   if (!enabled) return;
   if (source == MaskSource::Yolo && !std::filesystem::is_regular_file(model.value)) {
     issues.add(key_path(prefix, "model"), model.value.string(),
-               "an existing YOLO-seg ONNX file when source is yolo");
+               std::string(model.value.empty() ? "set to" : "an existing file:") +
+                   " a YOLO-seg ONNX model, because masking is on (dynamic.enabled: true, the default). The configs "
+                   "in configs/ expect the models in ../shared/models beside the repository "
+                   "(yolo11n-seg-320-dq.onnx; datasets/README.md says how to get or export one). To run without "
+                   "masking: --set dynamic.enabled=false");
   }
   if (source == MaskSource::Folder && !std::filesystem::is_directory(mask_folder.value)) {
     issues.add(key_path(prefix, "mask_folder"), mask_folder.value.string(),

@@ -32,7 +32,7 @@ enum class MaskPropagation {
 const EnumNames<MaskPropagation>& enum_names(MaskPropagation);
 
 struct DynamicOptions {
-  bool enabled = false;                          // mask dynamic objects at all
+  bool enabled = true;                           // mask dynamic objects (the opt-out: false)
   MaskSource source = MaskSource::Yolo;          // where masks come from
   ConfigPath model;                              // YOLO-seg ONNX file (relative to the config file)
   ConfigPath mask_folder;                        // folder source: PNG masks named like the frames

@@ -311,7 +311,6 @@ struct LevelWork {
 FeatureSet OrbExtractor::extract(const cv::Mat& grey, const ExclusionMask& mask) const {
   if (grey.type() != CV_8UC1) throw Error("ORB extraction needs an 8-bit single-channel image");
   if (!mask.empty() && mask.size() != grey.size()) throw Error("the exclusion mask must have the image's size");
-  const ExclusionMask effective = mask.dilated(options_.mask_dilation_px);
   int levels = 0;
   while (levels < options_.levels &&
          std::min(grey.cols, grey.rows) / scales_[static_cast<std::size_t>(levels)] >= kPatchSize) {
@@ -331,7 +330,7 @@ FeatureSet OrbExtractor::extract(const cv::Mat& grey, const ExclusionMask& mask)
                    cv::INTER_LINEAR);
       }
       cv::copyMakeBorder(w.image, w.padded, kPad, kPad, kPad, kPad, cv::BORDER_REFLECT_101);
-      detect_strong(w.padded, level, effective.pixels(), w.corners, w.masked_out);
+      detect_strong(w.padded, level, mask.pixels(), w.corners, w.masked_out);
       w.strong_count = w.corners.size();
     }
   });
@@ -343,7 +342,7 @@ FeatureSet OrbExtractor::extract(const cv::Mat& grey, const ExclusionMask& mask)
     if (static_cast<int>(w.kept.size()) < quota) {
       // Too few strong corners: the weak pass fills empty cells, and its corners fill what is left.
       std::vector<cv::KeyPoint> weak;
-      detect_weak(w.padded, level, effective.pixels(), w.corners, weak, w.masked_out);
+      detect_weak(w.padded, level, mask.pixels(), w.corners, weak, w.masked_out);
       const std::vector<int> extra = distribute(weak, w.image.size(), quota - static_cast<int>(w.kept.size()));
       for (int index : extra) w.kept.push_back(static_cast<int>(w.strong_count) + index);
       w.corners.insert(w.corners.end(), weak.begin(), weak.end());

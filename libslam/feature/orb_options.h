@@ -13,7 +13,6 @@ struct OrbOptions {
   int levels = 8;             // pyramid levels
   int ini_fast = 20;          // FAST threshold tried first in each cell
   int min_fast = 7;           // lower FAST threshold for cells where ini_fast finds nothing
-  int mask_dilation_px = 0;   // grow excluded mask regions by this many pixels before extraction
 
   template <class V>
   void visit(V& v) {
@@ -22,7 +21,6 @@ struct OrbOptions {
     v("levels", levels, Spec("pyramid levels").range(1, 16));
     v("ini_fast", ini_fast, Spec("FAST threshold tried first per cell").range(1, 255));
     v("min_fast", min_fast, Spec("fallback FAST threshold for empty cells").range(1, 255));
-    v("mask_dilation_px", mask_dilation_px, Spec("dilation of excluded mask regions [px]").range(0, 100));
   }
   void check(Issues& issues, const std::string& prefix) const {
     if (min_fast > ini_fast) {

@@ -101,7 +101,14 @@ std::vector<StampedFile> read_tum_list(const fs::path& file, const fs::path& roo
   return out;
 }
 
+// Association lists that TUM tools and sequence packages leave in the folder.
+constexpr const char* kAssociationLists[] = {"associations.txt", "rgbd_assoc.txt", "assoc.txt"};
+constexpr std::size_t kUnpairedShown = 5;  // unpaired stamps named in the summary line
+
 // A TUM RGB-D folder: rgb.txt + depth.txt, associated by time (or by an association file).
+// Colour frames without a depth partner within association_max_dt are left out, as TUM's
+// associate.py does, and listed in `unpaired`. depth.txt may list files that do not exist as long
+// as nothing pairs with them (only paired files are checked).
 DatasetIndex index_tum(const fs::path& root, const IndexOptions& options, ProblemSink& sink) {
   DatasetIndex index;
   index.layout = "tum";
@@ -123,20 +130,16 @@ DatasetIndex index_tum(const fs::path& root, const IndexOptions& options, Proble
     for (const auto& item : rgb) rgb_stamps.push_back(item.stamp);
     for (const auto& item : depth) depth_stamps.push_back(item.stamp);
     const auto pairs = associate_stamps(rgb_stamps, depth_stamps, options.association_max_dt);
-    std::size_t next = 0;
+    std::vector<bool> paired(rgb.size(), false);
     for (const auto& [i, j] : pairs) {
-      for (; next < i; ++next) {
-        sink.report(rgb[next].origin + ": no depth image within " +
-                    std::to_string(options.association_max_dt) + " s of rgb timestamp " +
-                    format_seconds(rgb[next].stamp));
-      }
-      next = i + 1;
+      paired[i] = true;
       index.frames.push_back({rgb[i].stamp, rgb[i].path, depth[j].path, rgb[i].origin});
     }
-    for (; next < rgb.size(); ++next) {
-      sink.report(rgb[next].origin + ": no depth image within " +
-                  std::to_string(options.association_max_dt) + " s of rgb timestamp " +
-                  format_seconds(rgb[next].stamp));
+    for (std::size_t i = 0; i < rgb.size(); ++i) {
+      if (!paired[i]) index.unpaired.push_back({rgb[i].stamp, rgb[i].path, {}, rgb[i].origin});
+    }
+    for (const char* name : kAssociationLists) {
+      if (fs::is_regular_file(root / name)) index.association_lists.push_back(root / name);
     }
   }
   if (fs::is_regular_file(root / "groundtruth.txt")) {
@@ -319,10 +322,34 @@ DatasetIndex index_dataset(const fs::path& root, const IndexOptions& options) {
   validate_entries(index, sink);
   index.problems.insert(index.problems.begin(), problems.begin(), problems.end());
   if (index.frames.empty()) {
-    throw DatasetError(root.string() + ": the " + index.layout + " dataset has no usable frames" +
-                       (problems.empty() ? "" : " (first problem: " + problems.front() + ")"));
+    const std::string why = !problems.empty() ? " (first problem: " + problems.front() + ")"
+                            : !index.unpaired.empty() ? " (" + describe_unpaired(index) + ")"
+                                                      : "";
+    throw DatasetError(root.string() + ": the " + index.layout + " dataset has no usable frames" + why);
   }
   return index;
+}
+
+std::string describe_unpaired(const DatasetIndex& index) {
+  if (index.unpaired.empty()) return "";
+  std::string stamps;
+  for (std::size_t i = 0; i < std::min(kUnpairedShown, index.unpaired.size()); ++i) {
+    stamps += (i ? ", " : "") + format_seconds(index.unpaired[i].stamp);
+  }
+  if (index.unpaired.size() > kUnpairedShown) stamps += ", ...";
+  const std::size_t total = index.unpaired.size() + index.frames.size();
+  return std::to_string(index.unpaired.size()) + " of " + std::to_string(total) +
+         " colour frames have no depth image within dataset.association_max_dt and are left out, as TUM's "
+         "associate.py does (rgb stamps " + stamps + ")";
+}
+
+std::string describe_association_lists(const DatasetIndex& index) {
+  if (index.association_lists.empty()) return "";
+  std::string names;
+  for (const fs::path& list : index.association_lists) names += (names.empty() ? "" : ", ") + list.filename().string();
+  return index.root.string() + " holds an association list (" + names +
+         "); this run pairs rgb.txt and depth.txt by time instead. To use the list: --association " +
+         index.association_lists.front().string();
 }
 
 std::vector<std::pair<std::size_t, std::size_t>> associate_stamps(const std::vector<Timestamp>& a,

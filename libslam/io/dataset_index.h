@@ -30,7 +30,17 @@ struct DatasetIndex {
   // Problems found while indexing ("file:line: what"), each dropping one frame. Under the stop
   // policy the first one is thrown instead.
   std::vector<std::string> problems;
+  // TUM: colour frames left out because no depth image pairs with them (as TUM's associate.py
+  // does; not problems: every TUM sequence has some), in stream order.
+  std::vector<FrameEntry> unpaired;
+  // TUM without an association file: association lists found in the folder (not used).
+  std::vector<std::filesystem::path> association_lists;
 };
+
+// One line about the unpaired colour frames (how many, the first few stamps), empty when none.
+std::string describe_unpaired(const DatasetIndex& index);
+// One line about an association list in the folder that --association would use, empty when none.
+std::string describe_association_lists(const DatasetIndex& index);
 
 struct IndexOptions {
   DatasetLayout layout = DatasetLayout::Auto;

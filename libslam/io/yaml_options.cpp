@@ -80,7 +80,10 @@ bool YamlOptionsReader::parse(const YAML::Node& node, const char* key, ConfigPat
   std::string text;
   if (!parse(node, key, text)) return false;
   const std::filesystem::path path(text);
-  out.value = text.empty() || path.is_absolute() ? path : (base_dir_ / path).lexically_normal();
+  // A path in the file is relative to the file; one given on the command line (--set) is relative
+  // to the working directory, as in every command-line tool.
+  const std::filesystem::path base = node.Tag() == kCommandLineTag ? std::filesystem::current_path() : base_dir_;
+  out.value = text.empty() || path.is_absolute() ? path : (base / path).lexically_normal();
   return true;
 }
 
@@ -199,6 +202,7 @@ void apply_overrides(YAML::Node& root, const std::vector<std::string>& overrides
       }
       chain.push_back(next);
     }
+    value.SetTag(kCommandLineTag);
     chain.back()[parts.back()] = value;
   }
 }

@@ -4,7 +4,8 @@
 // YamlOptionsReader fills a struct from a YAML mapping and records every problem in an Issues list
 // instead of stopping at the first: missing required keys, values of the wrong type, enum strings
 // that are not a valid choice, values outside their Spec, and keys the struct does not have (with
-// a "did you mean" when one is close). Relative ConfigPath values are resolved against base_dir.
+// a "did you mean" when one is close). Relative ConfigPath values are resolved against base_dir,
+// or against the working directory for values given on the command line (kCommandLineTag).
 //
 // YamlOptionsWriter prints a struct as commented YAML (`--print-config`, run records).
 #include <yaml-cpp/yaml.h>
@@ -20,6 +21,10 @@
 #include "core/strings.h"
 
 namespace sp {
+
+// The tag apply_overrides() puts on values from the command line, so that relative paths among
+// them resolve against the working directory instead of the config file's folder.
+inline constexpr const char* kCommandLineTag = "!stillpoint-command-line";
 
 class YamlOptionsReader {
  public:

@@ -38,6 +38,10 @@ struct SlamConfig {
 // Reads and validates a config file; throws ConfigError listing every problem with its line.
 // overrides: "section.key=value" strings applied before validation (`--set`).
 SlamConfig load_config(const std::filesystem::path& path, const std::vector<std::string>& overrides = {});
+// Settings that the configuration gives but this run will not use, one message each ("camera.baseline
+// is ignored for rgbd"): stereo-only camera keys in an RGB-D config and the reverse, and the YOLO
+// keys with masks from a folder. A key counts as given when its value differs from the default.
+std::vector<std::string> ignored_settings(const SlamConfig& config);
 // The resolved configuration as commented YAML (what --print-config shows).
 std::string config_to_yaml(const SlamConfig& config);
 

@@ -1,9 +1,13 @@
 #include "system/dataset_check.h"
 
+#include <spdlog/spdlog.h>
+
 #include <cstdio>
 #include <sstream>
 
 #include "camera/stereo_rig.h"
+#include "core/strings.h"
+#include "dynamic/yolo_masker.h"
 #include "core/error.h"
 #include "io/frame_source.h"
 
@@ -21,6 +25,8 @@ DatasetIndex open_dataset(const SlamConfig& config, const std::filesystem::path&
     throw ConfigError("camera.type is '" + enum_to_string(config.camera.type) + "' but " + root.string() +
                       " is a " + enum_to_string(index.sensor) + " dataset (" + index.layout + " layout)");
   }
+  if (const std::string note = describe_unpaired(index); !note.empty()) spdlog::info("{}: {}", root.string(), note);
+  if (const std::string note = describe_association_lists(index); !note.empty()) spdlog::info("{}", note);
   return index;
 }
 
@@ -32,6 +38,7 @@ DatasetSummary check_dataset(const SlamConfig& config, const std::filesystem::pa
   summary.root = root;
   summary.sensor = index.sensor;
   summary.problems = index.problems;
+  summary.unpaired = index.unpaired.size();
   summary.has_groundtruth = index.groundtruth.has_value();
   summary.groundtruth = index.groundtruth ? index.groundtruth->string() : index.groundtruth_note;
   if (summary.sensor == SensorType::Stereo) {
@@ -60,7 +67,8 @@ std::string format_summary(const DatasetSummary& s) {
       << "layout:       " << s.layout << "\n"
       << "sensor:       " << (s.sensor == SensorType::Rgbd ? "rgbd (colour + depth)" : "stereo (left + right)")
       << "\n"
-      << "frames:       " << s.frames << (s.sensor == SensorType::Stereo ? " stereo pairs" : "") << "\n"
+      << "frames:       " << s.frames << (s.sensor == SensorType::Stereo ? " stereo pairs" : "")
+      << (s.unpaired ? " (" + std::to_string(s.unpaired) + " colour frames without depth left out)" : "") << "\n"
       << "duration:     " << duration << " s\n"
       << "resolution:   " << s.width << "x" << s.height << "\n";
   if (s.sensor == SensorType::Stereo) {
@@ -77,6 +85,30 @@ std::string format_summary(const DatasetSummary& s) {
     out << "problems (" << s.problems.size() << ", skipped):\n";
     for (const std::string& problem : s.problems) out << "  " << problem << "\n";
   }
+  return out.str();
+}
+
+std::string describe_masking(const DynamicOptions& options) {
+  if (!options.enabled || options.source == MaskSource::None) {
+    return "masking:      off (dynamic.enabled: false): features on people are used like any other\n";
+  }
+  std::ostringstream out;
+  out << "masking:      " << enum_to_string(options.source) << ", policy " << enum_to_string(options.policy);
+  if (options.policy == MaskPolicy::Async) {
+    out << " (--sequential: masks " << options.sequential_lag_frames << " frames late, propagation "
+        << enum_to_string(options.propagation) << ")";
+  }
+  out << ", dilation " << options.dilation_px << " px\n";
+  if (options.source == MaskSource::Folder) {
+    out << "mask folder:  " << options.mask_folder.value.string() << "\n";
+    return out.str();
+  }
+  const YoloSegMasker model(options);  // throws the run's error when the model does not load
+  out << "model:        " << options.model.value.string() << " (loaded: " << model.class_count() << " classes, "
+      << (model.has_masks() ? "instance masks" : "boxes only") << ")\n"
+      << "input:        " << options.input_width << "x" << options.input_height << " px, confidence "
+      << options.confidence << ", NMS IoU " << options.nms_iou << "\n"
+      << "classes:      " << join(options.classes) << "\n";
   return out.str();
 }
 

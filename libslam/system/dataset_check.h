@@ -14,6 +14,7 @@ struct DatasetSummary {
   std::filesystem::path root;
   SensorType sensor = SensorType::Rgbd;
   std::size_t frames = 0;          // frames in the index (after indexing problems were dropped)
+  std::size_t unpaired = 0;        // TUM: colour frames left out for want of a depth partner
   std::size_t frames_checked = 0;  // frames decoded and validated
   std::size_t frames_bad = 0;      // frames that failed validation (skip policy)
   double duration_seconds = 0.0;
@@ -45,5 +46,10 @@ DatasetSummary check_dataset(const SlamConfig& config, const std::filesystem::pa
                              const DatasetCheckOptions& options);
 
 std::string format_summary(const DatasetSummary& summary);
+
+// What a run would mask, for --dry-run: source, model, input size, classes, policy, dilation.
+// Loads the model (YOLO) or checks the folder exactly as a run does, so a model that does not
+// load fails here with the run's message. "masking: off ..." when dynamic.enabled is false.
+std::string describe_masking(const DynamicOptions& options);
 
 }  // namespace sp

@@ -9,7 +9,10 @@ from PIL import Image
 
 WIDTH, HEIGHT = 64, 48
 
-FIXTURE_CONFIG = """camera:
+# Masking is on by default and would need a model: these small fixtures run unmasked.
+FIXTURE_CONFIG = """dynamic:
+  enabled: false
+camera:
   type: rgbd
   width: 64
   height: 48

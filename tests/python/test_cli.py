@@ -47,3 +47,61 @@ def test_unknown_arguments_are_rejected():
     with pytest.raises(SystemExit) as raised:
         main.main(["doctor", "--bogus"])
     assert raised.value.code == 2
+
+
+def _subcommand_paths(parser, prefix=()):
+    """Every subcommand path of an argparse parser, e.g. ("bag", "convert")."""
+    import argparse
+
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield (*prefix, name)
+                yield from _subcommand_paths(sub, (*prefix, name))
+
+
+def test_help_of_every_subcommand_prints_without_a_traceback(capsys):
+    # `sim` parses its own sub-subcommands (augment, measure, sheet) from argv.
+    nested_sim = [("sim", "augment"), ("sim", "measure"), ("sim", "sheet")]
+    paths = [(), *_subcommand_paths(main.build_parser()), *nested_sim]
+    assert ("compare",) in paths and ("bag", "convert") in paths
+    for path in paths:
+        try:
+            code = main.main([*path, "--help"])  # `run` forwards --help to stillpoint-slam
+        except SystemExit as exited:
+            code = exited.code
+        assert code == 0, path
+        if path != ("run",):
+            assert "usage:" in capsys.readouterr().out, path
+
+
+def test_unexpected_exceptions_are_one_message_with_a_pointer_to_debug(monkeypatch, capsys):
+    def broken(args, extra):
+        raise KeyError("boom")
+
+    parser = main.build_parser
+    monkeypatch.setattr(
+        main, "build_parser", lambda: _with_handler(parser(), "doctor", broken)
+    )
+    assert main.main(["doctor"]) == 1
+    err = capsys.readouterr().err
+    assert "internal error: KeyError" in err and "--debug" in err and "Traceback" not in err
+    with pytest.raises(KeyError):
+        main.main(["doctor", "--debug"])
+
+
+def _with_handler(parser, command, handler):
+    import argparse
+
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            action.choices[command].set_defaults(handler=handler)
+    return parser
+
+
+@pytest.mark.parametrize("program", ["stillpoint-slam", "stillpoint-segment"])
+def test_help_of_the_executables(binary, program):
+    import subprocess
+
+    result = subprocess.run([str(binary.with_name(program)), "--help"], capture_output=True, text=True)
+    assert result.returncode == 0 and "--config" in result.stdout

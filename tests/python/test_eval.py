@@ -123,12 +123,21 @@ def test_no_overlap_and_too_few_poses_are_errors():
         evaluate(gt, gt, EvalOptions(n_to_align=0))
 
 
+def test_repeated_stamps_are_kept_with_a_warning_unless_strict(tmp_path, capsys):
+    path = tmp_path / "t.txt"
+    path.write_text("1.0 0 0 0 0 0 0 1\n1.0 0.1 0 0 0 0 0 1\n2.0 0 0 0 0 0 0 1\n3.0 0 0 0 0 0 0 1\n")
+    assert read_trajectory(path).num_poses == 4  # evo keeps both
+    warning = capsys.readouterr().err
+    assert "1 timestamp(s) repeat" in warning and "line 2" in warning and "--strict-stamps" in warning
+    with pytest.raises(TrajectoryFileError, match=r":2: timestamp 1\.0 repeats the one on line 1"):
+        read_trajectory(path, allow_duplicates=False)
+
+
 @pytest.mark.parametrize(
     ("text", "fragment"),
     [
         ("1.0 0 0 0 0 0 0 1\n2.0 0 0 0 0 0 1\n", ":2: expected 8 values"),
         ("1.0 0 0 0 0 0 0 1\n2.0 0 nan 0 0 0 0 1\n", ":2: 'nan' is not a finite number"),
-        ("1.0 0 0 0 0 0 0 1\n1.0 0 0 0 0 0 0 1\n", ":2: timestamp 1.0 repeats the one on line 1"),
         ("2.0 0 0 0 0 0 0 1\n1.0 0 0 0 0 0 0 1\n", ":2: timestamp 1.0 is earlier than"),
         ("1.0 0 0 0 0 0 0 3\n", ":1: quaternion is not of unit length"),
         ("# nothing\n", "has no poses"),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -39,6 +40,10 @@ def test_dry_run_on_real_sequences(
     assert fields["checked"].endswith(", 0 bad")
     expected_gt = "no" if sensor == "stereo" else "yes"
     assert fields["ground truth"].startswith(expected_gt)
+    # masking is on in every config; the dry run loads the model a run would use
+    assert fields["masking"].startswith("yolo, policy sync")
+    assert "(loaded: 80 classes, instance masks)" in fields["model"]
+    assert fields["classes"] == "person"
 
 
 def test_dry_run_on_generated_fixture_and_frame_window(binary, tmp_path: Path):
@@ -75,9 +80,9 @@ def test_one_failure_lists_unknown_key_wrong_type_and_bad_enum(binary, tmp_path:
     assert result.stdout == ""
     message = result.stderr
     assert f"{config}: 3 problems" in message
-    assert "line 2: camera.type = 'rgdb': expected one of: rgbd, stereo" in message
-    assert "line 4: camera.height = 'tall': expected an integer" in message
-    assert re.search(r"line 9: camera\.fxx: unknown key \(did you mean '(fx|fy)'\?\)", message)
+    assert "line 4: camera.type = 'rgdb': expected one of: rgbd, stereo" in message
+    assert "line 6: camera.height = 'tall': expected an integer" in message
+    assert re.search(r"line 11: camera\.fxx: unknown key \(did you mean '(fx|fy)'\?\)", message)
 
 
 def test_print_config_is_complete_yaml_that_loads_again(binary, tmp_path: Path):
@@ -132,3 +137,134 @@ def test_wrong_sensor_and_corrupt_frame(binary, tmp_path: Path):
 def test_usage_errors_exit_two(binary):
     assert run_binary(binary, "--dry-run").returncode == 2
     assert run_binary(binary, "--config", "configs/tum_fr1.yaml", "--max-frames", "0").returncode == 2
+
+
+# ---- runs as users run them: full sequences, interruptions, bad input -------------------------
+
+
+@pytest.fixture(scope="module")
+def sim_tum(tmp_path_factory) -> Path:
+    """A short generated TUM-layout RGB-D sequence (40 frames) with exact ground truth."""
+    from stillpoint.sim.generate import SimRequest, generate
+
+    out = tmp_path_factory.mktemp("sim") / "ideal"
+    generate(SimRequest(out, "ideal", "tum", frames=40))
+    return out
+
+
+def copy_sequence(source: Path, target: Path) -> Path:
+    import shutil
+
+    shutil.copytree(source, target)
+    return target
+
+
+def slam_run(binary: Path, sequence: Path, out: Path, *extra: str, cwd: Path = ROOT):
+    import subprocess
+
+    command = [str(binary), "--config", str(sequence / "camera.yaml"), "--dataset", str(sequence)]
+    command += ["--out", str(out), *extra]
+    return subprocess.run(command, capture_output=True, text=True, check=False, cwd=cwd)
+
+
+def test_colour_frames_without_depth_are_left_out_and_named_once(binary, sim_tum, tmp_path: Path):
+    sequence = copy_sequence(sim_tum, tmp_path / "seq")
+    lines = (sequence / "depth.txt").read_text().splitlines(keepends=True)
+    entries = [i for i, line in enumerate(lines) if not line.startswith("#")]
+    dropped = [entries[i] for i in (10, 11, 25)]
+    (sequence / "depth.txt").write_text("".join(line for i, line in enumerate(lines) if i not in dropped))
+    (sequence / "associations.txt").write_text("# an association list left by associate.py\n")
+    result = slam_run(binary, sequence, tmp_path / "out", "--sequential")
+    assert result.returncode == 0, result.stderr
+    assert result.stderr.count("3 of 40 colour frames have no depth image") == 1
+    assert "--association " + str(sequence / "associations.txt") in result.stderr
+    run = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert run["complete"] is True and run["summary"]["frames"] == 37
+
+
+def test_set_paths_are_relative_to_the_working_directory(binary, sim_tum, tmp_path: Path):
+    sequence = copy_sequence(sim_tum, tmp_path / "seq")
+    folder = ["--set", "dynamic.enabled=true", "--set", "dynamic.source=folder"]
+    on_command_line = slam_run(
+        binary,
+        Path("seq"),
+        Path("out"),
+        "--dry-run",
+        *folder,
+        "--set",
+        "dynamic.mask_folder=seq/mask",
+        cwd=tmp_path,
+    )
+    assert on_command_line.returncode == 0, on_command_line.stderr
+    assert f"mask folder:  {sequence / 'mask'}" in on_command_line.stdout
+    with (sequence / "camera.yaml").open("a") as config:  # in the file: relative to the file
+        config.write("  source: folder\n  mask_folder: mask\n")
+    in_file = slam_run(
+        binary, Path("seq"), Path("out"), "--dry-run", "--set", "dynamic.enabled=true", cwd=tmp_path
+    )
+    assert in_file.returncode == 0, in_file.stderr
+    assert f"mask folder:  {sequence / 'mask'}" in in_file.stdout
+
+
+def test_an_interrupted_run_writes_its_outputs_marked_incomplete(binary, sim_tum, tmp_path: Path):
+    import signal
+    import subprocess
+    import time
+
+    out = tmp_path / "out"
+    command = [str(binary), "--config", str(sim_tum / "camera.yaml"), "--dataset", str(sim_tum)]
+    process = subprocess.Popen([*command, "--out", str(out), "--realtime"], stdout=subprocess.PIPE, text=True)
+    time.sleep(0.7)  # 40 frames at 30 Hz take 1.3 s
+    process.send_signal(signal.SIGINT)
+    stdout, _ = process.communicate(timeout=60)
+    assert process.returncode == 130, stdout
+    run = json.loads((out / "run.json").read_text())
+    assert run["complete"] is False and run["reason"].startswith("interrupted (SIGINT)")
+    assert 0 < run["summary"]["frames"] < 40
+    assert len((out / "CameraTrajectory.txt").read_text().splitlines()) == run["summary"]["tracked"]
+    assert "marked complete: false" in stdout
+
+
+def test_a_bad_frame_mid_run_stops_with_outputs_or_is_skipped_with_a_warning(binary, sim_tum, tmp_path: Path):
+    sequence = copy_sequence(sim_tum, tmp_path / "seq")
+    broken = sorted((sequence / "rgb").glob("*.png"))[20]
+    broken.write_bytes(b"not a png")
+    stop = slam_run(binary, sequence, tmp_path / "stop", "--sequential")
+    assert stop.returncode == 1 and broken.name in stop.stderr
+    run = json.loads((tmp_path / "stop" / "run.json").read_text())
+    assert run["complete"] is False and broken.name in run["reason"]
+    assert run["summary"]["frames"] == 20
+    skip = slam_run(binary, sequence, tmp_path / "skip", "--sequential", "--set", "dataset.on_bad_frame=skip")
+    assert skip.returncode == 0, skip.stderr
+    assert "skipped frame 20:" in skip.stderr and broken.name in skip.stderr
+    run = json.loads((tmp_path / "skip" / "run.json").read_text())
+    assert (
+        run["complete"] is True and run["summary"]["skipped_frames"] == 1 and broken.name in run["skipped"][0]
+    )
+
+
+def test_start_frame_past_the_end_and_ignored_keys(binary, sim_tum, tmp_path: Path):
+    past = slam_run(binary, sim_tum, tmp_path / "out", "--start-frame", "40")
+    assert past.returncode == 1
+    assert "start frame 40 is past the end" in past.stderr and "it has 40 frames" in past.stderr
+    ignored = slam_run(binary, sim_tum, tmp_path / "out", "--dry-run", "--set", "camera.baseline=0.1")
+    assert ignored.returncode == 0, ignored.stderr
+    assert "camera.baseline is ignored for rgbd" in ignored.stderr
+    assert "masking:      off" in ignored.stdout
+
+
+def test_a_missing_model_fails_at_start_up_naming_path_and_opt_out(binary, sim_tum, tmp_path: Path):
+    missing = tmp_path / "models" / "absent.onnx"
+    result = slam_run(
+        binary,
+        sim_tum,
+        tmp_path / "out",
+        "--set",
+        "dynamic.enabled=true",
+        "--set",
+        f"dynamic.model={missing}",
+    )
+    assert result.returncode == 1
+    for fragment in (str(missing), "../shared/models", "--set dynamic.enabled=false"):
+        assert fragment in result.stderr
+    assert not (tmp_path / "out" / "run.json").exists()

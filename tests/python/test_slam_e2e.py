@@ -10,6 +10,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+import yaml
 
 from stillpoint.cli.eval import EvalRequest, run_evaluation
 from stillpoint.core.evaluation import EvalOptions
@@ -19,11 +20,27 @@ from stillpoint.sim.generate import SimRequest, generate
 
 ROOT = Path(__file__).resolve().parents[2]
 # Thresholds are the measured values (docs/BENCHMARKS.md) with margin: RGB-D 5.4 mm, stereo 6.0 mm
-# on these 150 frames; fr1/rpy 100 frames 28.6 mm; EuRoC micro 0.68 mm.
+# on these 150 frames; fr1/rpy 100 frames 23.2 mm (the documented target: 30 mm); EuRoC micro 0.68 mm.
 SIM_RGBD_ATE_M = 0.012
 SIM_STEREO_ATE_M = 0.015
-TUM_FR1_ATE_M = 0.040
+TUM_FR1_ATE_M = 0.030
 EUROC_ATE_M = 0.005
+
+
+def config_model(config: Path) -> Path:
+    """The YOLO model a config masks with (dynamic.model, relative to the config file); the test
+    skips when it is absent, so a test is gated on the file its run really loads."""
+    dynamic = (yaml.safe_load(config.read_text()) or {}).get("dynamic") or {}
+    model = (config.parent / str(dynamic.get("model", ""))).resolve()
+    if not model.is_file():
+        pytest.skip(f"{model} (dynamic.model of {config.name}) not found")
+    return model
+
+
+def require(model: Path) -> Path:
+    if not model.is_file():
+        pytest.skip(f"{model} not found")
+    return model
 
 
 def slam(binary: Path, config: Path, dataset: Path, out: Path, *extra: str) -> subprocess.CompletedProcess:
@@ -179,6 +196,7 @@ def test_black_frames_missing_depth_a_jump_and_no_texture_do_not_stop_a_run(bina
 
 
 def test_real_tum_fr1_rpy(binary, shared_datasets, tmp_path):
+    config_model(ROOT / "configs" / "tum_fr1.yaml")  # the config's defaults: masking on
     dataset = shared_datasets / "tum_fr1_rpy_first100"
     out = tmp_path / "fr1"
     slam(binary, ROOT / "configs" / "tum_fr1.yaml", dataset, out)
@@ -188,6 +206,7 @@ def test_real_tum_fr1_rpy(binary, shared_datasets, tmp_path):
 
 
 def test_real_euroc_stereo_tracks_all_pairs(binary, shared_datasets, tmp_path):
+    config_model(ROOT / "configs" / "euroc.yaml")
     dataset = shared_datasets / "euroc_V1_01_easy_micro"
     out = tmp_path / "euroc"
     slam(binary, ROOT / "configs" / "euroc.yaml", dataset, out)
@@ -246,25 +265,55 @@ def test_folder_masks_remove_the_people_and_missing_masks_are_named(binary, sim_
     )
     assert result.returncode == 1
     assert f"{masks[10].name}: no mask for frame" in result.stderr
-    assert not (tmp_path / "broken" / "CameraTrajectory.txt").exists()
+    # what was tracked before the error is kept, and marked as the incomplete run it is
+    broken = json.loads((tmp_path / "broken" / "run.json").read_text())
+    assert broken["complete"] is False and "no mask for frame" in broken["reason"]
+    assert broken["summary"]["frames"] == 10
+    assert len((tmp_path / "broken" / "CameraTrajectory.txt").read_text().splitlines()) == 10
 
 
-def test_yolo_masking_beats_unmasked_on_the_real_bonn_crowd(binary, shared_datasets, tmp_path):
-    dataset = shared_datasets / "bonn_crowd_busy100"
-    model = shared_datasets.parent / "models" / "yolo11n-seg-480x640-dq.onnx"
-    if not model.is_file():
-        pytest.skip(f"{model} not found")
+@pytest.fixture(scope="module")
+def bonn_runs(binary, shared_datasets, tmp_path_factory) -> dict[str, Path]:
+    """Bonn crowd with the config's defaults (masking on, sync), unmasked, and async (the
+    deterministic --sequential stand-in): each run once, shared by the tests below."""
     config = ROOT / "configs" / "bonn.yaml"
-    slam(binary, config, dataset, tmp_path / "plain")
-    slam(binary, config, dataset, tmp_path / "masked", "--set", "dynamic.enabled=true")
-    plain, _ = ate(dataset / "groundtruth.txt", tmp_path / "plain" / "CameraTrajectory.txt", dataset)
-    masked, record = ate(dataset / "groundtruth.txt", tmp_path / "masked" / "CameraTrajectory.txt", dataset)
-    # measured: 0.155 m unmasked, 0.0131 m masked (raw marker ground truth)
-    assert masked < 0.5 * plain
-    assert masked < 0.03
+    config_model(config)
+    dataset = shared_datasets / "bonn_crowd_busy100"
+    root = tmp_path_factory.mktemp("bonn")
+    runs = {"sync": [], "plain": ["--set", "dynamic.enabled=false"]}
+    runs["async"] = ["--set", "dynamic.policy=async"]
+    for name, extra in runs.items():
+        slam(binary, config, dataset, root / name, *extra)
+    return {name: root / name for name in runs} | {"dataset": dataset, "config": config}
+
+
+def test_yolo_masking_beats_unmasked_on_the_real_bonn_crowd(bonn_runs):
+    dataset = bonn_runs["dataset"]
+    plain, _ = ate(dataset / "groundtruth.txt", bonn_runs["plain"] / "CameraTrajectory.txt", dataset)
+    masked, record = ate(dataset / "groundtruth.txt", bonn_runs["sync"] / "CameraTrajectory.txt", dataset)
+    # measured: 0.155 m unmasked, 0.0129 m masked (raw marker ground truth); bounds with ~50 % margin
+    assert masked < 0.2 * plain
+    assert masked < 0.02
     assert record["coverage"]["fraction"] == 1.0
-    frames = json.loads((tmp_path / "masked" / "run.json").read_text())["frames"]
+    frames = json.loads((bonn_runs["sync"] / "run.json").read_text())["frames"]
     assert min(frame["masked_area"] for frame in frames) > 0.0  # people in every frame
+
+
+def test_masked_sequential_runs_repeat_byte_for_byte_on_bonn(binary, bonn_runs, tmp_path):
+    for name, extra in (("sync", []), ("async", ["--set", "dynamic.policy=async"])):
+        slam(binary, bonn_runs["config"], bonn_runs["dataset"], tmp_path / name, *extra)
+        for output in ("CameraTrajectory.txt", "KeyFrameTrajectory.txt", "map.ply"):
+            again = (tmp_path / name / output).read_bytes()
+            assert again == (bonn_runs[name] / output).read_bytes(), (name, output)
+
+
+def test_async_masks_stay_within_ten_percent_of_sync_on_the_same_frames(bonn_runs):
+    dataset = bonn_runs["dataset"]
+    sync, _ = ate(dataset / "groundtruth.txt", bonn_runs["sync"] / "CameraTrajectory.txt", dataset)
+    lagged, _ = ate(dataset / "groundtruth.txt", bonn_runs["async"] / "CameraTrajectory.txt", dataset)
+    frames = json.loads((bonn_runs["async"] / "run.json").read_text())["frames"]
+    assert sum(frame["mask_frame"] < frame["index"] for frame in frames) > len(frames) / 2  # masks came late
+    assert lagged <= 1.1 * sync  # measured 0.0138 vs 0.0129 m (1.07x)
 
 
 def mask_scores(truth_folder: Path, mask_folder: Path) -> tuple[list[float], list[float]]:
@@ -302,19 +351,15 @@ def test_async_masks_arrive_late_are_carried_to_each_frame_and_clean_the_map(
 
 
 def test_yolo_masks_match_the_simulators_people(binary, sim_dynamic, shared_datasets, tmp_path):
-    model = shared_datasets.parent / "models" / "yolo11n-seg-480x640-dq.onnx"
-    if not model.is_file():
-        pytest.skip(f"{model} not found")
-    config = tmp_path / "config.yaml"
-    config.write_text(
-        (sim_dynamic / "camera.yaml").read_text()
-        + f"dynamic: {{enabled: true, model: {model}, input_width: 640, input_height: 480}}\n"
-    )
+    model = require(shared_datasets.parent / "models" / "yolo11n-seg-480x640-dq.onnx")
+    settings = ["dynamic.enabled=true", f"dynamic.model={model}", "dynamic.input_width=640"]
+    settings += ["dynamic.input_height=480"]
     result = subprocess.run(
         [
             str(segment_binary()),
             "--config",
-            str(config),
+            str(sim_dynamic / "camera.yaml"),
+            *[a for s in settings for a in ("--set", s)],
             "--dataset",
             str(sim_dynamic),
             "--out",
@@ -331,9 +376,7 @@ def test_yolo_masks_match_the_simulators_people(binary, sim_dynamic, shared_data
 
 
 def test_yolo_masks_on_raw_stereo_come_from_the_rectified_left_image(binary, shared_datasets, tmp_path):
-    model = shared_datasets.parent / "models" / "yolo11n-seg-480x640-dq.onnx"
-    if not model.is_file():
-        pytest.skip(f"{model} not found")
+    config_model(ROOT / "configs" / "euroc.yaml")
     dataset = shared_datasets / "euroc_V1_01_easy_micro"
     out = tmp_path / "euroc"
     slam(
@@ -354,12 +397,10 @@ def test_yolo_masks_on_raw_stereo_come_from_the_rectified_left_image(binary, sha
     assert first.shape == (480, 752)  # the rectified left image's size
 
 
-def test_async_yolo_masking_on_the_real_bonn_crowd_stays_close_to_sync(binary, shared_datasets, tmp_path):
+def test_live_async_yolo_masking_on_the_real_bonn_crowd(binary, shared_datasets, tmp_path):
     dataset = shared_datasets / "bonn_crowd_busy100"
-    model = shared_datasets.parent / "models" / "yolo11n-seg-480x640-dq.onnx"
-    if not model.is_file():
-        pytest.skip(f"{model} not found")
     config = ROOT / "configs" / "bonn.yaml"
+    config_model(config)
     # Threaded and paced like the live camera: segmentation lags, tracking never waits for it.
     result = subprocess.run(
         [

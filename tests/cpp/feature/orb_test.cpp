@@ -21,10 +21,9 @@ PinholeCamera camera(double k1 = 0.0) {
   return PinholeCamera(k, kWidth, kHeight);
 }
 
-OrbExtractor extractor(int features = 1000, int dilation = 0) {
+OrbExtractor extractor(int features = 1000) {
   OrbOptions options;
   options.n_features = features;
-  options.mask_dilation_px = dilation;
   return OrbExtractor(options, camera());
 }
 
@@ -128,9 +127,9 @@ TEST(OrbExtractor, NoKeypointInsideARandomMask) {
   std::mt19937 rng(2024);
   for (int trial = 0; trial < 60; ++trial) {
     const cv::Mat mask = random_mask(rng);
-    const int dilation = trial % 3 == 0 ? 7 : 0;
-    const FeatureSet features = extractor(1000, dilation).extract(image, ExclusionMask(mask));
+    const int dilation = trial % 3 == 0 ? 7 : 0;  // masks arrive dilated by the masker (dynamic.dilation_px)
     const cv::Mat grown = ExclusionMask(mask).dilated(dilation).pixels();
+    const FeatureSet features = extractor(1000).extract(image, ExclusionMask(grown));
     EXPECT_GT(features.masked_out, 0u);
     EXPECT_GT(features.size(), 500u);
     for (const cv::KeyPoint& k : features.keypoints) {

@@ -96,7 +96,7 @@ TEST(Dataset, TumAssociationFileAndTolerance) {
   write_tum_fixture(dir.path(), 4);
   IndexOptions tight;
   tight.association_max_dt = 0.001;  // depth is 5 ms after rgb: nothing pairs
-  EXPECT_NE(error_of([&] { index_dataset(dir.path(), tight); }).find("no depth image within"), std::string::npos);
+  EXPECT_NE(error_of([&] { index_dataset(dir.path(), tight); }).find("have no depth image within"), std::string::npos);
   std::ofstream assoc(dir / "assoc.txt");
   assoc << stamp_text(0) << " rgb/" << stamp_text(0) << ".png " << stamp_text(0, 0.005) << " depth/"
         << stamp_text(0, 0.005) << ".png\n";
@@ -104,6 +104,40 @@ TEST(Dataset, TumAssociationFileAndTolerance) {
   IndexOptions with_file;
   with_file.association_file = dir / "assoc.txt";
   EXPECT_EQ(index_dataset(dir.path(), with_file).frames.size(), 1u);
+}
+
+// Official TUM and Bonn sequences have colour frames without a depth partner: they are left out
+// (as associate.py does) under either policy, counted and named once; depth files that nothing
+// pairs with need not exist; an association list in the folder is named but not used.
+TEST(Dataset, TumColourFramesWithoutDepthAreLeftOutAndNamed) {
+  TempDir dir;
+  write_tum_fixture(dir.path(), 8);
+  {
+    std::ofstream rgb(dir / "rgb.txt", std::ios::app), depth(dir / "depth.txt", std::ios::app);
+    for (int i : {8, 9}) {  // colour frames with no depth within 20 ms
+      const std::string t = stamp_text(i, 0.5);
+      cv::imwrite((dir / "rgb" / (t + ".png")).string(), fixture_colour(i));
+      rgb << t << " rgb/" << t << ".png\n";
+    }
+    depth << stamp_text(30, 1.0) << " depth/never-written.png\n";  // pairs with nothing, does not exist
+  }
+  std::ofstream(dir / "associations.txt") << "# unused\n";
+  for (BadFramePolicy policy : {BadFramePolicy::Stop, BadFramePolicy::Skip}) {
+    const DatasetIndex index = index_dataset(dir.path(), with_policy(policy));
+    EXPECT_EQ(index.frames.size(), 8u);
+    ASSERT_EQ(index.unpaired.size(), 2u);
+    EXPECT_TRUE(index.problems.empty());
+    const std::string note = describe_unpaired(index);
+    EXPECT_NE(note.find("2 of 10 colour frames"), std::string::npos) << note;
+    EXPECT_NE(note.find(stamp_text(8, 0.5).substr(0, 10)), std::string::npos) << note;
+    const std::string lists = describe_association_lists(index);
+    EXPECT_NE(lists.find("--association " + (dir / "associations.txt").string()), std::string::npos) << lists;
+  }
+  // A missing *paired* file is still a bad frame.
+  fs::remove(dir / "rgb" / (stamp_text(3) + ".png"));
+  EXPECT_NE(error_of([&] { index_dataset(dir.path(), with_policy(BadFramePolicy::Stop)); }).find("does not exist"),
+            std::string::npos);
+  EXPECT_EQ(index_dataset(dir.path(), with_policy(BadFramePolicy::Skip)).frames.size(), 7u);
 }
 
 TEST(Dataset, MissingImageNamesFileAndLineOrIsSkipped) {

@@ -158,5 +158,16 @@ TEST(YamlOptionsReader, OverridesSetValuesAndTheirProblemsNameTheOverride) {
   EXPECT_THROW(read_options_file<Sample>(file, {"no_equals_sign"}), ConfigError);
 }
 
+// A path in the file is relative to the file; one given with --set is relative to the working
+// directory (`--config SEQ/camera.yaml --set dynamic.mask_folder=SEQ/mask` means ./SEQ/mask).
+TEST(YamlOptionsReader, OverriddenPathsAreRelativeToTheWorkingDirectory) {
+  TempDir dir;
+  const auto file = dir.write("seq/run.yaml", kGood);
+  EXPECT_EQ(read_options_file<Sample>(file).model.value, dir.path() / "seq" / "models" / "net.onnx");
+  const Sample overridden = read_options_file<Sample>(file, {"model=seq/other.onnx"});
+  EXPECT_EQ(overridden.model.value, (std::filesystem::current_path() / "seq" / "other.onnx").lexically_normal());
+  EXPECT_EQ(read_options_file<Sample>(file, {"model=/abs/net.onnx"}).model.value, "/abs/net.onnx");
+}
+
 }  // namespace
 }  // namespace sp

@@ -12,11 +12,16 @@ using namespace sp::testing;
 namespace fs = std::filesystem;
 
 TEST(Config, EveryShippedConfigLoadsAndPrintsBackTheSame) {
+  // Every config masks with the shared model; without ../shared the rest is still checked.
+  const bool models = fs::is_regular_file(shared_dir() / "models" / "yolo11n-seg-320-dq.onnx");
+  const std::vector<std::string> overrides =
+      models ? std::vector<std::string>{} : std::vector<std::string>{"dynamic.enabled=false"};
   std::size_t count = 0;
   for (const auto& entry : fs::directory_iterator(source_dir() / "configs")) {
     if (entry.path().extension() != ".yaml") continue;
     SCOPED_TRACE(entry.path().string());
-    const SlamConfig config = load_config(entry.path());
+    const SlamConfig config = load_config(entry.path(), overrides);
+    EXPECT_TRUE(config.dynamic.enabled || !models) << "masking must be on by default in every camera config";
     TempDir dir;
     const SlamConfig again = load_config(dir.write("printed.yaml", config_to_yaml(config)));
     EXPECT_EQ(config_to_yaml(again), config_to_yaml(config));
@@ -26,20 +31,21 @@ TEST(Config, EveryShippedConfigLoadsAndPrintsBackTheSame) {
 }
 
 TEST(Config, ShippedCalibrationsHaveTheDocumentedValues) {
-  const SlamConfig bonn = load_config(source_dir() / "configs" / "bonn.yaml");
+  const std::vector<std::string> unmasked{"dynamic.enabled=false"};  // calibration only
+  const SlamConfig bonn = load_config(source_dir() / "configs" / "bonn.yaml", unmasked);
   EXPECT_DOUBLE_EQ(bonn.camera.left.fx, 542.822841);
   EXPECT_DOUBLE_EQ(bonn.camera.depth_factor, 5000.0);
-  const SlamConfig sim = load_config(source_dir() / "configs" / "sim_stereo.yaml");
+  const SlamConfig sim = load_config(source_dir() / "configs" / "sim_stereo.yaml", unmasked);
   EXPECT_EQ(sim.camera.width, 540);
   EXPECT_DOUBLE_EQ(sim.camera.left.fx, 477.225);
   EXPECT_DOUBLE_EQ(sim.camera.baseline, 0.07);
-  const SlamConfig euroc = load_config(source_dir() / "configs" / "euroc.yaml");
+  const SlamConfig euroc = load_config(source_dir() / "configs" / "euroc.yaml", unmasked);
   ASSERT_TRUE(euroc.camera.right.has_value());
   EXPECT_FALSE(euroc.camera.rectified);
   EXPECT_EQ(euroc.camera.right_from_left.size(), 16u);
 }
 
-const char* kFixtureRgbd = R"(camera:
+const std::string kFixtureCamera = R"(camera:
   type: rgbd
   width: 64
   height: 48
@@ -48,6 +54,8 @@ const char* kFixtureRgbd = R"(camera:
   cx: 32
   cy: 24
 )";
+// Masking is on by default and needs a model; these fixtures run unmasked.
+const std::string kFixtureRgbd = kFixtureCamera + "dynamic:\n  enabled: false\n";
 
 TEST(DatasetCheck, SummarisesAFixtureAndRejectsAMismatchedSensor) {
   TempDir dir;
@@ -83,7 +91,7 @@ TEST(DatasetCheck, WrongResolutionInConfigIsCaughtOnTheFirstFrame) {
 
 TEST(Config, DynamicSectionValidatesClassesAndModelPath) {
   TempDir dir;
-  const auto file = dir.write("d.yaml", std::string(kFixtureRgbd) + R"(dynamic:
+  const auto file = dir.write("d.yaml", kFixtureCamera + R"(dynamic:
   enabled: true
   model: missing.onnx
   classes: [person, chiar]

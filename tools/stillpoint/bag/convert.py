@@ -25,6 +25,7 @@ from stillpoint.bag.images import Depth, decode_colour, decode_depth
 from stillpoint.bag.reader import BagError, BagMessage, message_stamp_ns, open_bag
 from stillpoint.errors import StillpointError
 from stillpoint.io.atomic import atomic_directory
+from stillpoint.io.camera_configs import DEFAULT_MODEL, default_model, dynamic_section
 
 STEREO_PENDING_LIMIT = 64  # unpaired stereo halves kept while waiting for their partner
 POSE_TYPES = ("geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/TransformStamped", "nav_msgs/msg/Odometry")
@@ -352,6 +353,12 @@ def _dispatch(item: BagMessage, routes: dict[str, str], writer: _Writer, request
         raise StillpointError(f"{item.topic} at {stamp_text(stamp)} s: {error}") from None
 
 
+def _masking(request: ConvertRequest) -> str:
+    """Masking on with the default model where it is found (as in configs/), else off, said why."""
+    reason = f"{DEFAULT_MODEL} not found in the shared models folder (../shared/models or $STILLPOINT_SHARED)"
+    return dynamic_section(request.out, default_model(), reason)
+
+
 def _write_camera(folder: Path, request: ConvertRequest, writer: _Writer) -> None:
     if request.config is not None:
         shutil.copyfile(request.config, folder / "camera.yaml")
@@ -359,12 +366,13 @@ def _write_camera(folder: Path, request: ConvertRequest, writer: _Writer) -> Non
         left, right = writer.infos.get(request.left_info), writer.infos.get(request.right_info)
         if left is None or right is None:
             raise BagError("no camera_info message arrived on the left/right info topics")
-        (folder / "camera.yaml").write_text(stereo_config(left, right))
+        (folder / "camera.yaml").write_text(stereo_config(left, right) + _masking(request))
     else:
         info = writer.infos.get(request.camera_info)
         if info is None:
             raise BagError(f"no camera_info message arrived on {request.camera_info}")
-        (folder / "camera.yaml").write_text(rgbd_config(info, writer.depth_factor or 5000.0))
+        config = rgbd_config(info, writer.depth_factor or 5000.0)
+        (folder / "camera.yaml").write_text(config + _masking(request))
     if request.stereo:
         manifest = [
             "format: stillpoint-dataset",

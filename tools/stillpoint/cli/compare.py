@@ -14,7 +14,7 @@ from stillpoint.errors import StillpointError
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "compare",
-        help="compare evaluated runs with a baseline (reduction % and improvement %)",
+        help="compare evaluated runs with a baseline (reduction %% and improvement %%)",
         description="Each RUN is a folder with metrics.json (from `stillpoint eval --out` or a bench run) "
         "and optionally run.json. Runs are matched to the baseline run of the same sequence. "
         "reduction % = (b - o) / b; improvement % = (b - o) / o (the reference dissertation's).",

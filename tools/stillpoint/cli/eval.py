@@ -58,10 +58,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--label", default="estimate", help="method/configuration label in metrics.json")
     parser.add_argument("--no-plots", action="store_true", help="write metrics.json only")
     parser.add_argument(
-        "--allow-duplicate-stamps",
+        "--strict-stamps",
         action="store_true",
-        help="keep poses that repeat a timestamp (evo's behaviour) instead of failing",
+        help="fail on a timestamp that repeats (default: keep both poses with a warning, as evo does)",
     )
+    # The default since the strict check became opt-in; accepted so that older commands still run.
+    parser.add_argument("--allow-duplicate-stamps", action="store_true", help=argparse.SUPPRESS)
     parser.set_defaults(handler=lambda args, extra: main(EvalRequest.from_args(args)))
 
 
@@ -77,7 +79,7 @@ class EvalRequest:
     name: str | None = None
     label: str = "estimate"
     plots: bool = True
-    allow_duplicates: bool = False
+    allow_duplicates: bool = True
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> EvalRequest:
@@ -103,7 +105,7 @@ class EvalRequest:
             args.name,
             args.label,
             not args.no_plots,
-            args.allow_duplicate_stamps,
+            not args.strict_stamps,
         )
 
 

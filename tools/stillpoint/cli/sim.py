@@ -58,8 +58,9 @@ def generate_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--reuse",
         action="store_true",
-        help="keep OUT when it was generated with the same options, scene and generator",
+        help="keep OUT when it was generated with the same options, scene and generator (else replace it)",
     )
+    parser.add_argument("--force", action="store_true", help="replace an existing OUT whole")
     return parser
 
 
@@ -77,6 +78,7 @@ def augment_parser() -> argparse.ArgumentParser:
         "--config", type=Path, help="stillpoint-slam config with the camera (default: configs/tum_fr1.yaml)"
     )
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--force", action="store_true", help="replace an existing OUT whole")
     return parser
 
 
@@ -113,7 +115,8 @@ def main(argv: Sequence[str]) -> int:
         from stillpoint.sim.augment import AugmentRequest, augment
 
         args = augment_parser().parse_args(argv[1:])
-        return report(augment(AugmentRequest(args.dataset, args.out, args.people, args.config, args.seed)))
+        request = AugmentRequest(args.dataset, args.out, args.people, args.config, args.seed, args.force)
+        return report(augment(request))
     if action == "measure":
         from stillpoint.sim.measure import measure
 
@@ -142,6 +145,8 @@ def main(argv: Sequence[str]) -> int:
         args.depth_noise,
         not args.no_sensor_noise,
         jobs=args.jobs,
+        reuse=args.reuse,
+        force=args.force,
     )
     with tqdm(total=args.frames, desc=f"sim {args.scenario}", unit="frame", file=sys.stderr) as bar:
         record = generate(request, progress=bar.update)

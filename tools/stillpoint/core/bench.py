@@ -229,7 +229,14 @@ def load_matrix(path: Path) -> Matrix:
 # ---- running ------------------------------------------------------------------------------------
 
 
+def matrix_folder(matrix: Matrix) -> Path | None:
+    """Where the estimator runs: the matrix file's folder, so that relative paths in `set:` (given
+    to the estimator as --set, i.e. relative to its working directory) are relative to the file."""
+    return matrix.source.parent.resolve() if matrix.source else None
+
+
 def plan(matrix: Matrix, out: Path) -> list[RunSpec]:
+    out = Path(out).resolve()  # the estimator runs in the matrix's folder
     return [
         RunSpec(
             sequence,
@@ -295,7 +302,13 @@ def execute(
     status: dict[str, Any] = {"run": spec.key, "command": command}
     try:
         result = subprocess.run(
-            command, capture_output=True, text=True, timeout=matrix.timeout_s, env=environment, check=False
+            command,
+            capture_output=True,
+            text=True,
+            timeout=matrix.timeout_s,
+            env=environment,
+            check=False,
+            cwd=matrix_folder(matrix),
         )
         (spec.folder / "stdout.log").write_text(result.stdout)
         (spec.folder / "stderr.log").write_text(result.stderr)

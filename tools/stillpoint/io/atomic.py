@@ -9,6 +9,8 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+from stillpoint.errors import StillpointError
+
 
 @contextlib.contextmanager
 def atomic_directory(target: Path) -> Iterator[Path]:
@@ -25,6 +27,15 @@ def atomic_directory(target: Path) -> Iterator[Path]:
     if target.exists():
         shutil.rmtree(target)
     os.replace(work, target)
+
+
+def refuse_to_replace(target: Path, force: bool, hint: str = "") -> None:
+    """An existing, non-empty `target` is replaced only when asked (`force`): never silently, and
+    never as a mix of old and new files (atomic_directory replaces the folder whole)."""
+    target = Path(target)
+    if force or not target.exists() or (target.is_dir() and not any(target.iterdir())):
+        return
+    raise StillpointError(f"{target} already exists; --force replaces it whole{hint}")
 
 
 def write_text_atomically(path: Path, text: str) -> None:

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 from evo.core.trajectory import PosePath3D, PoseTrajectory3D
 
-from stillpoint.errors import StillpointError
+from stillpoint.errors import StillpointError, warn
 
 FORMATS = ("auto", "tum", "kitti", "euroc")
 UNIT_QUATERNION_TOLERANCE = 1e-3  # |q| may deviate this much from 1 (rounded files)
@@ -68,12 +68,20 @@ def _check_quaternion(path: Path, number: int, quaternion: list[float]) -> None:
 def _check_increasing(path: Path, numbers: list[int], stamps: np.ndarray, allow_duplicates: bool) -> None:
     steps = np.diff(stamps)
     bad = np.flatnonzero(steps < 0 if allow_duplicates else steps <= 0)
+    repeats = np.flatnonzero(steps == 0)
+    if allow_duplicates and repeats.size and not bad.size:
+        first = int(repeats[0]) + 1
+        warn(
+            f"{path}: {repeats.size} timestamp(s) repeat an earlier one (first on line {numbers[first]}: "
+            f"{float(stamps[first])!r}); all poses are kept, as evo does, and evo's association by time "
+            "pairs each pose of the other trajectory with one of them (--strict-stamps makes this an error)"
+        )
     if bad.size:
         i = int(bad[0]) + 1
         if steps[bad[0]] == 0:
             raise TrajectoryFileError(
                 f"{path}:{numbers[i]}: timestamp {float(stamps[i])!r} repeats the one on line "
-                f"{numbers[i - 1]} with another pose (pass --allow-duplicate-stamps to keep both, "
+                f"{numbers[i - 1]} with another pose (--strict-stamps is set; without it both are kept, "
                 "as evo does; the official TUM fr2/desk ground truth has one such pair)"
             )
         raise TrajectoryFileError(
@@ -82,7 +90,7 @@ def _check_increasing(path: Path, numbers: list[int], stamps: np.ndarray, allow_
         )
 
 
-def read_tum(path: Path, allow_duplicates: bool = False) -> PoseTrajectory3D:
+def read_tum(path: Path, allow_duplicates: bool = True) -> PoseTrajectory3D:
     """TUM: `t tx ty tz qx qy qz qw` per line."""
     path = Path(path)
     rows = _rows(path, None)
@@ -96,7 +104,7 @@ def read_tum(path: Path, allow_duplicates: bool = False) -> PoseTrajectory3D:
     return PoseTrajectory3D(mat[:, 1:4], quaternions_wxyz, stamps)
 
 
-def read_euroc(path: Path, allow_duplicates: bool = False) -> PoseTrajectory3D:
+def read_euroc(path: Path, allow_duplicates: bool = True) -> PoseTrajectory3D:
     """EuRoC / ASL state csv: `t_ns, px, py, pz, qw, qx, qy, qz, ...` (extra columns ignored)."""
     path = Path(path)
     rows = _rows(path, ",")
@@ -115,7 +123,7 @@ def read_euroc(path: Path, allow_duplicates: bool = False) -> PoseTrajectory3D:
     return PoseTrajectory3D(mat[:, 1:4], mat[:, 4:8], stamps)
 
 
-def read_kitti(path: Path, allow_duplicates: bool = False) -> PosePath3D:
+def read_kitti(path: Path, allow_duplicates: bool = True) -> PosePath3D:
     """KITTI: 12 numbers per line, the row-major 3x4 pose; no timestamps."""
     path = Path(path)
     rows = _rows(path, None)
@@ -147,7 +155,7 @@ def detect_format(path: Path) -> str:
     )
 
 
-def read_trajectory(path: Path, file_format: str = "auto", allow_duplicates: bool = False) -> PosePath3D:
+def read_trajectory(path: Path, file_format: str = "auto", allow_duplicates: bool = True) -> PosePath3D:
     path = Path(path)
     if file_format not in FORMATS:
         raise StillpointError(

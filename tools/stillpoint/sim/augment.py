@@ -25,7 +25,7 @@ import yaml
 from scipy.spatial.transform import Rotation, Slerp
 
 from stillpoint.errors import StillpointError
-from stillpoint.io.atomic import atomic_directory
+from stillpoint.io.atomic import atomic_directory, refuse_to_replace
 from stillpoint.io.trajectory_files import read_tum
 from stillpoint.paths import repo_root
 from stillpoint.sim.render import CameraModel, Renderer
@@ -49,6 +49,7 @@ class AugmentRequest:
     people: int = 1
     config: Path | None = None
     seed: int = 0
+    force: bool = False  # replace an existing output folder
 
 
 def _camera(config: Path, image_size: tuple[int, int]) -> tuple[CameraModel, float]:
@@ -194,6 +195,7 @@ def augment(request: AugmentRequest) -> dict:
     renderer = Renderer(scene, camera)
     rng = np.random.default_rng(request.seed)
     written, skipped, masked_fraction = 0, 0, []
+    refuse_to_replace(request.out, request.force)
     with atomic_directory(request.out) as folder:
         for sub in ("rgb", "depth", "mask"):
             (folder / sub).mkdir()

@@ -26,7 +26,8 @@ import cv2
 import numpy as np
 
 from stillpoint.errors import StillpointError
-from stillpoint.io.atomic import atomic_directory
+from stillpoint.io.atomic import atomic_directory, refuse_to_replace
+from stillpoint.io.camera_configs import dynamic_section
 from stillpoint.sim.motion import CameraPath
 from stillpoint.sim.render import CAMERAS, CameraModel, Renderer
 from stillpoint.sim.scene import DEFAULT_SCENE, Scene, Surface, load_scene
@@ -83,6 +84,7 @@ class SimRequest:
     fps: float = DEFAULT_FPS
     jobs: int = 0  # 0: one per core
     reuse: bool = False  # keep an existing output made with the same request, scene and generator
+    force: bool = False  # replace an existing output (reuse: replace it when it does not match)
 
 
 def scenario_scene(scene: Scene, scenario: Scenario) -> Scene:
@@ -209,6 +211,13 @@ def tum_line(stamp: str, pose: np.ndarray) -> str:
     return f"{stamp} {tx:.9f} {ty:.9f} {tz:.9f} {x:.9f} {y:.9f} {z:.9f} {w:.9f}"
 
 
+# Generated sequences are scored unmasked and masked (exact masks in mask/, or YOLO); the
+# generated config leaves the choice to the run.
+SIM_MASKING_OFF = (
+    "simulated: mask with --set dynamic.source=folder --set dynamic.mask_folder=SEQ/mask (exact masks)"
+)
+
+
 def camera_config(camera: CameraModel, stereo: bool, fps: float) -> str:
     """A stillpoint-slam config for the simulated camera."""
     common = f"""camera:
@@ -301,6 +310,8 @@ def generate(request: SimRequest, progress: Callable[[int], object] | None = Non
     record = describe(request, scene)
     if request.reuse and _matches(request.out / "sim.json", record):
         return {**record, "reused": True}
+    same_options = "; --reuse keeps it when it was made with the same options"
+    refuse_to_replace(request.out, request.force or request.reuse, same_options)
     jobs = request.jobs or os.cpu_count() or 1
     with atomic_directory(request.out) as folder:
         for sub in ("left", "right") if request.stereo else ("rgb",):
@@ -321,6 +332,7 @@ def generate(request: SimRequest, progress: Callable[[int], object] | None = Non
                         progress(1)
         (folder / "camera.yaml").write_text(
             camera_config(CAMERAS[request.camera], request.stereo, request.fps)
+            + dynamic_section(folder, None, SIM_MASKING_OFF)
         )
         (folder / "sim.json").write_text(json.dumps(record, indent=2) + "\n")
     return record

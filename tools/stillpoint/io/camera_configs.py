@@ -1,0 +1,42 @@
+"""Parts of the stillpoint-slam configs that the tools generate (simulator, bag converter).
+
+Masking is on by default in stillpoint-slam (`dynamic.enabled: true`), and a config that turns it
+on must name a model, so every generated config says what it does about masking.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from stillpoint.paths import shared_dir
+
+#: The model the configs in configs/ use (docs/BENCHMARKS.md, "Dynamic masking").
+DEFAULT_MODEL = "yolo11n-seg-320-dq.onnx"
+DEFAULT_INPUT = 320
+
+
+def default_model() -> Path | None:
+    """The default YOLO11n-seg model in the shared models folder, when it is there."""
+    root = shared_dir()
+    candidate = root / "models" / DEFAULT_MODEL if root else None
+    return candidate if candidate and candidate.is_file() else None
+
+
+def dynamic_section(config_folder: Path, model: Path | None, off_reason: str) -> str:
+    """The `dynamic:` section: masking with `model` (its path relative to the config's folder),
+    or masking off with `off_reason` as the comment when there is no model."""
+    if model is None:
+        return (
+            "dynamic:\n"
+            f"  enabled: false              # {off_reason}\n"
+            "  # to mask people with YOLO11n-seg: --set dynamic.enabled=true --set dynamic.model=MODEL.onnx\n"
+        )
+    relative = os.path.relpath(Path(model).resolve(), Path(config_folder).resolve())
+    return (
+        "dynamic:\n"
+        "  enabled: true               # mask people; run unmasked with --set dynamic.enabled=false\n"
+        f"  model: {relative}  # relative to this file\n"
+        f"  input_width: {DEFAULT_INPUT}\n"
+        f"  input_height: {DEFAULT_INPUT}\n"
+    )
