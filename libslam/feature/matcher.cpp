@@ -164,4 +164,19 @@ int predict_level(double distance, double reference_distance, int reference_leve
   return std::clamp(level, 0, levels - 1);
 }
 
+double scale_step(const std::vector<double>& scales) { return scales.size() > 1 ? scales[1] : 1.0; }
+
+KeypointGrid keypoint_grid(const FeatureSet& features, cv::Size image) {
+  std::vector<int> levels;
+  levels.reserve(features.keypoints.size());
+  for (const cv::KeyPoint& k : features.keypoints) levels.push_back(k.octave);
+  return KeypointGrid(features.undistorted, levels, image);
+}
+
+cv::Mat descriptor_rows(const cv::Mat& descriptors, const std::vector<int>& rows) {
+  cv::Mat out(static_cast<int>(rows.size()), descriptors.cols, descriptors.type());
+  for (std::size_t r = 0; r < rows.size(); ++r) descriptors.row(rows[r]).copyTo(out.row(static_cast<int>(r)));
+  return out;
+}
+
 }  // namespace sp

@@ -73,4 +73,13 @@ std::vector<Match> search_by_projection(const std::vector<ProjectedPoint>& point
 // at which it was seen at level `reference_level` (scale invariance: one level per scale factor).
 int predict_level(double distance, double reference_distance, int reference_level, double scale_factor, int levels);
 
+// The pyramid's scale step (scales[1] / scales[0]) from the per-level scales; 1 for one level.
+double scale_step(const std::vector<double>& scales);
+
+// The grid of a feature set's undistorted keypoints (with their levels), for projection searches.
+KeypointGrid keypoint_grid(const FeatureSet& features, cv::Size image);
+
+// The descriptor rows `rows` of `descriptors`, in that order, as one matrix.
+cv::Mat descriptor_rows(const cv::Mat& descriptors, const std::vector<int>& rows);
+
 }  // namespace sp

@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "feature/matcher.h"
+#include "map/projection.h"
 #include "optim/bundle_adjustment.h"
 #include "optim/pose_optimizer.h"
 #include "optim/triangulation.h"
@@ -74,7 +75,7 @@ std::size_t LocalMapper::cull_points(Id keyframe, Map& map) {
 std::size_t LocalMapper::triangulate(Id keyframe, Map& map) {
   // Adding points never moves keyframes (std::map nodes are stable), so these pointers stay valid.
   std::size_t created = 0;
-  const double scale_factor = scales_.size() > 1 ? scales_[1] : 1.0;
+  const double scale_factor = scale_step(scales_);
   auto unmatched = [](const KeyFrame& k) {
     std::vector<int> rows;
     for (std::size_t i = 0; i < k.points.size(); ++i) {
@@ -99,10 +100,8 @@ std::size_t LocalMapper::triangulate(Id keyframe, Map& map) {
     if (!current || !other) continue;
     const std::vector<int> rows_a = unmatched(*current), rows_b = unmatched(*other);
     if (rows_a.empty() || rows_b.empty()) continue;
-    cv::Mat a(static_cast<int>(rows_a.size()), OrbExtractor::kDescriptorBytes, CV_8UC1);
-    cv::Mat b(static_cast<int>(rows_b.size()), OrbExtractor::kDescriptorBytes, CV_8UC1);
-    for (std::size_t r = 0; r < rows_a.size(); ++r) current->features.descriptors.row(rows_a[r]).copyTo(a.row(static_cast<int>(r)));
-    for (std::size_t r = 0; r < rows_b.size(); ++r) other->features.descriptors.row(rows_b[r]).copyTo(b.row(static_cast<int>(r)));
+    const cv::Mat a = descriptor_rows(current->features.descriptors, rows_a);
+    const cv::Mat b = descriptor_rows(other->features.descriptors, rows_b);
     std::vector<std::pair<int, int>> pairs;
     for (const Match& m : match_ratio(a, b, options_.triangulation_ratio, kStrictDistance)) {
       pairs.emplace_back(rows_a[static_cast<std::size_t>(m.query)], rows_b[static_cast<std::size_t>(m.train)]);
@@ -136,7 +135,6 @@ std::size_t LocalMapper::triangulate(Id keyframe, Map& map) {
 }
 
 std::size_t LocalMapper::fuse(Id keyframe, Map& map) {
-  const double scale_factor = scales_.size() > 1 ? scales_[1] : 1.0;
   ProjectionSearchOptions search;
   search.radius = kFuseRadiusPx;
   search.max_distance = kStrictDistance;
@@ -149,21 +147,14 @@ std::size_t LocalMapper::fuse(Id keyframe, Map& map) {
     const Eigen::Vector3d centre = k->centre();
     for (Id id : points) {
       const MapPoint* p = map.point(id);
-      if (!p || p->observations.count(target) || p->descriptor.empty()) continue;
-      const Eigen::Vector3d p_c = k->T_cw * p->position;
-      if (p_c.z() <= 0.0) continue;
-      const Eigen::Vector2d uv = camera_.project_undistorted(p_c);
-      if (!camera_.in_image(uv)) continue;
-      const double distance = (p->position - centre).norm();
-      const int level = predict_level(distance, p->reference_distance, p->reference_level, scale_factor,
-                                      static_cast<int>(scales_.size()));
-      projected.push_back({uv, level, p->descriptor.ptr(0)});
-      ids.push_back(id);
+      if (!p || p->observations.count(target)) continue;
+      if (const auto point = project_map_point(*p, k->T_cw, centre, camera_, scales_)) {
+        projected.push_back(*point);
+        ids.push_back(id);
+      }
     }
     if (projected.empty()) return std::size_t{0};
-    std::vector<int> levels;
-    for (const cv::KeyPoint& kp : k->features.keypoints) levels.push_back(kp.octave);
-    const KeypointGrid grid(k->features.undistorted, levels, cv::Size(camera_.width(), camera_.height()));
+    const KeypointGrid grid = keypoint_grid(k->features, cv::Size(camera_.width(), camera_.height()));
     std::size_t fused = 0;
     for (const Match& m : search_by_projection(projected, k->features, grid, scales_, search)) {
       const Id incoming = ids[static_cast<std::size_t>(m.query)];

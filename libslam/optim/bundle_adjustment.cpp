@@ -10,13 +10,8 @@ namespace {
 
 double squared(const ProjectionModel& model, const BaObservation& o, const double* pose, const double* point) {
   const double* parameters[2] = {pose, point};
-  double r[3];
-  if (o.measurement.stereo()) {
-    if (!StereoResidual(model, o.measurement).Evaluate(parameters, r, nullptr)) return INFINITY;
-    return r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-  }
-  if (!MonoResidual(model, o.measurement).Evaluate(parameters, r, nullptr)) return INFINITY;
-  return r[0] * r[0] + r[1] * r[1];
+  if (o.measurement.stereo()) return squared_residual(StereoResidual(model, o.measurement), parameters);
+  return squared_residual(MonoResidual(model, o.measurement), parameters);
 }
 
 // Ends the solve early when the stop flag is raised.

@@ -12,17 +12,10 @@ namespace sp {
 namespace {
 
 double squared_error(const ProjectionModel& model, const PoseObservation& observation, const double* pose) {
-  double residual[3];
   const double* parameters[1] = {pose};
   const Measurement& m = observation.measurement;
-  if (m.stereo()) {
-    const StereoPoseResidual cost(model, m, observation.point_w);
-    if (!cost.Evaluate(parameters, residual, nullptr)) return INFINITY;
-    return residual[0] * residual[0] + residual[1] * residual[1] + residual[2] * residual[2];
-  }
-  const MonoPoseResidual cost(model, m, observation.point_w);
-  if (!cost.Evaluate(parameters, residual, nullptr)) return INFINITY;
-  return residual[0] * residual[0] + residual[1] * residual[1];
+  if (m.stereo()) return squared_residual(StereoPoseResidual(model, m, observation.point_w), parameters);
+  return squared_residual(MonoPoseResidual(model, m, observation.point_w), parameters);
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "optim/reprojection.h"
 
+#include <cmath>
+
 namespace sp {
 
 namespace {
@@ -70,5 +72,15 @@ template class ReprojectionResidual<2>;
 template class ReprojectionResidual<3>;
 template class PoseOnlyResidual<2>;
 template class PoseOnlyResidual<3>;
+
+double squared_residual(const ceres::CostFunction& cost, const double* const* parameters) {
+  constexpr int kMaxRows = 3;  // stereo residuals have 3 rows, mono 2
+  double r[kMaxRows];
+  const int rows = cost.num_residuals();
+  if (rows > kMaxRows || !cost.Evaluate(parameters, r, nullptr)) return INFINITY;
+  double sum = 0.0;
+  for (int i = 0; i < rows; ++i) sum += r[i] * r[i];
+  return sum;
+}
 
 }  // namespace sp

@@ -64,6 +64,10 @@ class PoseOnlyResidual final : public ceres::SizedCostFunction<kRows, kPoseAmbie
   Eigen::Vector3d point_;
 };
 
+// The squared norm of a residual at `parameters`; infinity where it cannot be evaluated (a point
+// behind the camera). Used to classify observations as inliers after a solve.
+double squared_residual(const ceres::CostFunction& cost, const double* const* parameters);
+
 using MonoResidual = ReprojectionResidual<2>;
 using StereoResidual = ReprojectionResidual<3>;
 using MonoPoseResidual = PoseOnlyResidual<2>;

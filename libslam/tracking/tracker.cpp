@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "feature/matcher.h"
+#include "map/projection.h"
 #include "optim/pose_optimizer.h"
 
 namespace sp {
@@ -50,30 +51,18 @@ std::size_t Tracker::match_by_projection(const TrackingFrame& frame, const std::
   std::vector<ProjectedPoint> projected;
   std::vector<Id> ids;
   const Eigen::Vector3d centre = T_cw.inverse().translation();
-  const double scale_factor = scales_.size() > 1 ? scales_[1] : 1.0;
+  const ProjectionFilter filter{kDistanceMargin, kMinViewingCosine};
   for (Id id : candidates) {
     if (std::binary_search(already.begin(), already.end(), id)) continue;
     const MapPoint* p = map.point(id);
-    if (!p || p->descriptor.empty()) continue;
-    const Eigen::Vector3d p_c = T_cw * p->position;
-    if (p_c.z() <= 0.0) continue;
-    const Eigen::Vector2d uv = camera_.project_undistorted(p_c);
-    if (!camera_.in_image(uv)) continue;
-    const Eigen::Vector3d ray = p->position - centre;
-    const double distance = ray.norm();
-    if (p->max_distance > 0 && (distance < kDistanceMargin * p->min_distance || distance > p->max_distance / kDistanceMargin)) {
-      continue;
+    if (!p) continue;
+    if (const auto point = project_map_point(*p, T_cw, centre, camera_, scales_, filter)) {
+      projected.push_back(*point);
+      ids.push_back(id);
     }
-    if (ray.dot(p->normal) < kMinViewingCosine * distance) continue;
-    const int level = predict_level(distance, p->reference_distance, p->reference_level, scale_factor,
-                                    static_cast<int>(scales_.size()));
-    projected.push_back({uv, level, p->descriptor.ptr(0)});
-    ids.push_back(id);
   }
   if (projected.empty()) return 0;
-  std::vector<int> levels;
-  for (const cv::KeyPoint& k : frame.features.keypoints) levels.push_back(k.octave);
-  const KeypointGrid grid(frame.features.undistorted, levels, cv::Size(camera_.width(), camera_.height()));
+  const KeypointGrid grid = keypoint_grid(frame.features, cv::Size(camera_.width(), camera_.height()));
   ProjectionSearchOptions search;
   search.radius = radius;
   std::size_t added = 0;
@@ -93,12 +82,9 @@ std::size_t Tracker::match_reference(const TrackingFrame& frame, const Map& map,
     if (reference->points[i] != kNoId && map.point(reference->points[i])) rows.push_back(static_cast<int>(i));
   }
   if (rows.empty()) return 0;
-  cv::Mat descriptors(static_cast<int>(rows.size()), OrbExtractor::kDescriptorBytes, CV_8UC1);
+  const cv::Mat descriptors = descriptor_rows(reference->features.descriptors, rows);
   std::vector<cv::KeyPoint> keypoints;
-  for (std::size_t r = 0; r < rows.size(); ++r) {
-    reference->features.descriptors.row(rows[r]).copyTo(descriptors.row(static_cast<int>(r)));
-    keypoints.push_back(reference->features.keypoints[static_cast<std::size_t>(rows[r])]);
-  }
+  for (int row : rows) keypoints.push_back(reference->features.keypoints[static_cast<std::size_t>(row)]);
   std::vector<Match> matches = match_ratio(frame.features.descriptors, descriptors, kReferenceRatio);
   matches = filter_by_rotation(matches, frame.features.keypoints, keypoints);
   for (const Match& m : matches) {

@@ -272,3 +272,18 @@ def test_reuse_keeps_a_matching_output_and_regenerates_otherwise(tmp_path):
     assert marker.stat().st_mtime_ns == stamp
     record = generate(SimRequest(out, "ideal", "reference", frames=3, jobs=1, reuse=True))
     assert "reused" not in record and len(list((out / "rgb").glob("*.png"))) == 3
+
+
+def test_an_existing_output_is_replaced_only_when_asked(tmp_path, capsys):
+    out = tmp_path / "seq"
+    arguments = ["sim", "--scenario", "ideal", "--frames", "2", "--out", str(out), "--jobs", "1"]
+    assert cli.main(arguments) == 0
+    (out / "stale.txt").write_text("from an older run")
+    assert cli.main(arguments) == 1  # neither --force nor --reuse: refused, nothing touched
+    assert "already exists; --force replaces it whole" in capsys.readouterr().err
+    assert (out / "stale.txt").is_file()
+    assert cli.main([*arguments, "--reuse"]) == 0  # the same options: kept as it is
+    assert (out / "stale.txt").is_file()
+    assert cli.main([*arguments, "--force"]) == 0  # replaced whole: no old file survives
+    assert not (out / "stale.txt").exists() and len(list((out / "rgb").glob("*.png"))) == 2
+    assert "enabled: false" in (out / "camera.yaml").read_text()  # says what it does about masking

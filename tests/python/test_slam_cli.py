@@ -167,6 +167,7 @@ def slam_run(binary: Path, sequence: Path, out: Path, *extra: str, cwd: Path = R
     return subprocess.run(command, capture_output=True, text=True, check=False, cwd=cwd)
 
 
+@pytest.mark.slow
 def test_colour_frames_without_depth_are_left_out_and_named_once(binary, sim_tum, tmp_path: Path):
     sequence = copy_sequence(sim_tum, tmp_path / "seq")
     lines = (sequence / "depth.txt").read_text().splitlines(keepends=True)
@@ -182,6 +183,7 @@ def test_colour_frames_without_depth_are_left_out_and_named_once(binary, sim_tum
     assert run["complete"] is True and run["summary"]["frames"] == 37
 
 
+@pytest.mark.slow
 def test_set_paths_are_relative_to_the_working_directory(binary, sim_tum, tmp_path: Path):
     sequence = copy_sequence(sim_tum, tmp_path / "seq")
     folder = ["--set", "dynamic.enabled=true", "--set", "dynamic.source=folder"]
@@ -206,6 +208,7 @@ def test_set_paths_are_relative_to_the_working_directory(binary, sim_tum, tmp_pa
     assert f"mask folder:  {sequence / 'mask'}" in in_file.stdout
 
 
+@pytest.mark.slow
 def test_an_interrupted_run_writes_its_outputs_marked_incomplete(binary, sim_tum, tmp_path: Path):
     import signal
     import subprocess
@@ -225,6 +228,7 @@ def test_an_interrupted_run_writes_its_outputs_marked_incomplete(binary, sim_tum
     assert "marked complete: false" in stdout
 
 
+@pytest.mark.slow
 def test_a_bad_frame_mid_run_stops_with_outputs_or_is_skipped_with_a_warning(binary, sim_tum, tmp_path: Path):
     sequence = copy_sequence(sim_tum, tmp_path / "seq")
     broken = sorted((sequence / "rgb").glob("*.png"))[20]
@@ -243,6 +247,7 @@ def test_a_bad_frame_mid_run_stops_with_outputs_or_is_skipped_with_a_warning(bin
     )
 
 
+@pytest.mark.slow
 def test_start_frame_past_the_end_and_ignored_keys(binary, sim_tum, tmp_path: Path):
     past = slam_run(binary, sim_tum, tmp_path / "out", "--start-frame", "40")
     assert past.returncode == 1
@@ -253,6 +258,7 @@ def test_start_frame_past_the_end_and_ignored_keys(binary, sim_tum, tmp_path: Pa
     assert "masking:      off" in ignored.stdout
 
 
+@pytest.mark.slow
 def test_a_missing_model_fails_at_start_up_naming_path_and_opt_out(binary, sim_tum, tmp_path: Path):
     missing = tmp_path / "models" / "absent.onnx"
     result = slam_run(

@@ -18,6 +18,8 @@ from stillpoint.core.mask_quality import score_masks
 from stillpoint.paths import segment_binary
 from stillpoint.sim.generate import SimRequest, generate
 
+pytestmark = pytest.mark.slow  # every test here runs SLAM over a sequence
+
 ROOT = Path(__file__).resolve().parents[2]
 # Thresholds are the measured values (docs/BENCHMARKS.md) with margin: RGB-D 5.4 mm, stereo 6.0 mm
 # on these 150 frames; fr1/rpy 100 frames 23.2 mm (the documented target: 30 mm); EuRoC micro 0.68 mm.

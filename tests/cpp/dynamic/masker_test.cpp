@@ -117,11 +117,18 @@ TEST(YoloMasker, FindsThePeopleInARealBonnFrame) {
   for (const auto& entry : std::filesystem::directory_iterator(frames)) files.push_back(entry.path());
   std::sort(files.begin(), files.end());
   const Segmentation result = masker.segment(cv::imread(files.front().string()));
-  ASSERT_GE(result.instances.size(), 1u);  // 2-3 people walk through every frame of this stretch
-  for (const Instance& person : result.instances) EXPECT_EQ(person.class_name, "person");
+  // Measured (stillpoint-segment, this model, dilation 0): one person at confidence 0.5, standing at
+  // the left edge, box (-0.2, 18.2, 116.4 x 461.5), 25610 pixels = 8.3 % of the image. The others of
+  // the 2-3 walkers are cut by the border or hidden in this frame. Bounds: that, +-20 %.
+  ASSERT_EQ(result.instances.size(), 1u);
+  const Instance& person = result.instances.front();
+  EXPECT_EQ(person.class_name, "person");
+  EXPECT_GT(person.score, 0.7);
+  EXPECT_LT(person.box.x, 5.0);
+  EXPECT_NEAR(person.box.width, 116.4, 0.2 * 116.4);
+  EXPECT_NEAR(person.box.height, 461.5, 0.2 * 461.5);
   const double area = cv::countNonZero(result.dynamic_mask) / static_cast<double>(result.dynamic_mask.total());
-  EXPECT_GT(area, 0.02);
-  EXPECT_LT(area, 0.6);
+  EXPECT_NEAR(area, 0.0834, 0.2 * 0.0834);
 }
 
 }  // namespace
