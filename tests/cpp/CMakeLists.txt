@@ -29,7 +29,9 @@ endif()
 
 stillpoint_add_test(optim optim_test SOURCES optim/optim_test.cpp DEPS stillpoint::optim)
 stillpoint_add_test(map map_test SOURCES map/map_test.cpp DEPS stillpoint::map)
-stillpoint_add_test(mapping mapping_test SOURCES mapping/mapping_test.cpp DEPS stillpoint::mapping)
+stillpoint_add_test(mapping mapping_test SOURCES mapping/mapping_test.cpp DEPS stillpoint::mapping stillpoint::tracking
+  stillpoint_test_support)
+stillpoint_add_test(tracking tracker_test SOURCES tracking/tracker_test.cpp DEPS stillpoint::tracking stillpoint_test_support)
 stillpoint_add_test(dynamic masker_test SOURCES dynamic/masker_test.cpp
   DEPS stillpoint::dynamic stillpoint_test_support opencv_imgcodecs)
 stillpoint_add_test(dynamic async_test SOURCES dynamic/async_test.cpp

@@ -3,6 +3,7 @@
 #include <random>
 
 #include "mapping/local_mapper.h"
+#include "support/synthetic_world.h"
 
 namespace sp {
 namespace {
@@ -76,6 +77,162 @@ TEST(LocalMapper, KeepsKeyframesWithTheirOwnPoints) {
   LocalMapper mapper(MappingOptions{}, ProjectionModel{500, 500, 320, 240, 40}, camera, scales);
   EXPECT_EQ(mapper.process(2, map).culled_keyframes, 0u);
   EXPECT_EQ(map.keyframes().size(), 3u);
+}
+
+// ---- local mapping on synthetic two-keyframe maps with known truth --------------------------------
+
+using testing::SyntheticWorld;
+
+const std::vector<double> kWorldScales{1.0, 1.2, 1.44, 1.728};
+
+// A keyframe of the synthetic world at T_cw; `visible` gets the world point of each feature.
+Id add_world_keyframe(Map& map, const SyntheticWorld& world, std::size_t index, const SE3& T_cw,
+                      std::vector<int>& visible) {
+  const TrackingFrame frame = world.frame(index, T_cw, &visible);
+  KeyFrame kf;
+  kf.frame_index = index;
+  kf.T_cw = T_cw;
+  kf.features = frame.features;
+  kf.depth = frame.depth;
+  kf.points.assign(frame.features.size(), kNoId);
+  return map.add_keyframe(std::move(kf));
+}
+
+// Feature index of world point `point` in a keyframe (-1: not seen).
+int feature_of(const std::vector<int>& visible, int point) {
+  const auto it = std::find(visible.begin(), visible.end(), point);
+  return it == visible.end() ? -1 : static_cast<int>(it - visible.begin());
+}
+
+struct TwoKeyframes {
+  SyntheticWorld world{700};
+  Map map;
+  std::vector<int> seen0, seen1;
+  Id k0 = kNoId, k1 = kNoId;
+  std::vector<Id> shared;  // map points seen by both, one per world point in `shared_world`
+  std::vector<int> shared_world;
+
+  // Keyframes at x = 0 and x = baseline; every `share_every`-th point seen by both is a map point
+  // of both (so they are covisible); the others have no map point.
+  TwoKeyframes(double baseline, int share_every) {
+    k0 = add_world_keyframe(map, world, 0, SE3::Identity(), seen0);
+    k1 = add_world_keyframe(map, world, 10, testing::camera_pose({baseline, 0, 0}, 0.0), seen1);
+    for (std::size_t f = 0; f < seen0.size(); f += static_cast<std::size_t>(share_every)) {
+      const int j = feature_of(seen1, seen0[f]);
+      if (j < 0) continue;
+      MapPoint p;
+      p.position = world.points[static_cast<std::size_t>(seen0[f])];
+      p.first_keyframe = k0;
+      const Id id = map.add_point(std::move(p));
+      map.add_observation(id, k0, static_cast<int>(f));
+      map.add_observation(id, k1, j);
+      map.update_point_statistics(id, kWorldScales);
+      shared.push_back(id);
+      shared_world.push_back(seen0[f]);
+    }
+    map.update_connections(k0);
+    map.update_connections(k1);
+  }
+  LocalMapper mapper() const {
+    return LocalMapper(MappingOptions{}, SyntheticWorld::model(), SyntheticWorld::camera(), kWorldScales);
+  }
+  // Drops the depth of the features without a map point: only triangulation can place them.
+  void forget_depth() {
+    for (Id k : {k0, k1}) {
+      KeyFrame* kf = map.keyframe(k);
+      for (std::size_t i = 0; i < kf->points.size(); ++i) {
+        if (kf->points[i] == kNoId) kf->depth.depth[i] = kf->depth.right_u[i] = DepthMeasurements::kNone;
+      }
+    }
+  }
+};
+
+// Exact projections from two views 0.4 m apart: the features without a map point that both see
+// become points at their true position.
+TEST(LocalMapper, TriangulatesFeaturesBothKeyframesSeeAtTheirTruePosition) {
+  TwoKeyframes scene(0.4, 3);
+  scene.forget_depth();
+  std::size_t both = 0;
+  for (std::size_t f = 0; f < scene.seen1.size(); ++f) {
+    both += scene.map.keyframe(scene.k1)->points[f] == kNoId && feature_of(scene.seen0, scene.seen1[f]) >= 0;
+  }
+  const std::size_t before = scene.map.points().size();
+  const MappingStats stats = scene.mapper().process(scene.k1, scene.map);
+  EXPECT_GT(stats.new_points, 0.8 * static_cast<double>(both));
+  EXPECT_EQ(scene.map.points().size(), before + stats.new_points - stats.culled_points);
+  std::size_t checked = 0;
+  for (const auto& [id, p] : scene.map.points()) {
+    const auto seen = p.observations.find(scene.k1);
+    if (seen == p.observations.end()) continue;
+    const Eigen::Vector3d truth = scene.world.points[static_cast<std::size_t>(scene.seen1[static_cast<std::size_t>(seen->second)])];
+    EXPECT_LT((p.position - truth).norm(), 1e-3) << "point " << id;
+    ++checked;
+  }
+  EXPECT_GT(checked, both);
+}
+
+// The same world point as two map points (one per keyframe): fusion leaves one, seen by both.
+TEST(LocalMapper, FusesDuplicatedPointsIntoOneSeenByBothKeyframes) {
+  TwoKeyframes scene(0.1, 4);
+  std::vector<int> duplicated;
+  for (std::size_t f = 1; f < scene.seen0.size() && duplicated.size() < 30; f += 4) {
+    const int j = feature_of(scene.seen1, scene.seen0[f]);
+    if (j < 0) continue;
+    for (const auto& [keyframe, feature] : {std::pair{scene.k0, static_cast<int>(f)}, std::pair{scene.k1, j}}) {
+      MapPoint p;
+      p.position = scene.world.points[static_cast<std::size_t>(scene.seen0[f])];
+      p.first_keyframe = scene.k0;
+      const Id id = scene.map.add_point(std::move(p));
+      scene.map.add_observation(id, keyframe, feature);
+      scene.map.update_point_statistics(id, kWorldScales);
+    }
+    duplicated.push_back(scene.seen0[f]);
+  }
+  ASSERT_EQ(duplicated.size(), 30u);
+  const MappingStats stats = scene.mapper().process(scene.k1, scene.map);
+  EXPECT_GE(stats.fused, duplicated.size());
+  for (int world_point : duplicated) {
+    std::size_t copies = 0;
+    for (const auto& [id, p] : scene.map.points()) {
+      if ((p.position - scene.world.points[static_cast<std::size_t>(world_point)]).norm() > 1e-3) continue;
+      ++copies;
+      EXPECT_EQ(p.observations.size(), 2u);
+    }
+    EXPECT_EQ(copies, 1u) << "world point " << world_point;
+  }
+}
+
+// A recent point tracking rarely finds where it should be (found / visible < min_found_ratio) goes.
+TEST(LocalMapper, CullsRecentPointsThatTrackingRarelyFinds) {
+  TwoKeyframes scene(0.1, 2);
+  MapPoint* weak = scene.map.point(scene.shared.front());
+  weak->first_keyframe = scene.k1;  // recent: born at the keyframe being mapped
+  weak->visible = 20;
+  weak->found = 2;
+  MapPoint* strong = scene.map.point(scene.shared.back());
+  strong->first_keyframe = scene.k1;
+  strong->visible = 20;
+  strong->found = 18;
+  const MappingStats stats = scene.mapper().process(scene.k1, scene.map);
+  EXPECT_GE(stats.culled_points, 1u);
+  EXPECT_EQ(scene.map.point(scene.shared.front()), nullptr);
+  EXPECT_NE(scene.map.point(scene.shared.back()), nullptr);
+}
+
+// Local BA moves a keyframe placed 2 cm and 0.5 deg off back onto its exact observations (the
+// map's first keyframe anchors the gauge).
+TEST(LocalMapper, LocalBundleAdjustmentRecoversAPerturbedKeyframe) {
+  TwoKeyframes scene(0.3, 1);
+  const SE3 truth = scene.map.keyframe(scene.k1)->T_cw;
+  SE3 nudge = SE3::Identity();
+  nudge.linear() = Eigen::AngleAxisd(0.5 * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  nudge.translation() = Eigen::Vector3d(0.02, -0.01, 0.01);
+  scene.map.keyframe(scene.k1)->T_cw = nudge * truth;
+  scene.mapper().process(scene.k1, scene.map);
+  const SE3& solved = scene.map.keyframe(scene.k1)->T_cw;
+  EXPECT_LT(testing::translation_error(solved, truth), 1e-4);
+  EXPECT_LT(testing::rotation_error_deg(solved, truth), 0.01);
+  EXPECT_TRUE(scene.map.keyframe(scene.k0)->T_cw.isApprox(SE3::Identity()));
 }
 
 }  // namespace

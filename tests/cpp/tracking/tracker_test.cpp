@@ -1,0 +1,115 @@
+// The tracker on synthetic frames with exact projections and depth: initialisation, the motion
+// model, the reference-keyframe fallback, the lost -> new map transitions and the keyframe rule.
+#include <gtest/gtest.h>
+
+#include "support/synthetic_world.h"
+#include "tracking/tracker.h"
+
+namespace sp {
+namespace {
+
+using testing::SyntheticWorld;
+using testing::camera_pose;
+using testing::rotation_error_deg;
+using testing::translation_error;
+
+const std::vector<double> kScales{1.0, 1.2, 1.44, 1.728};
+constexpr double kCloseDepth = 10.0;      // every synthetic point is close (RGB-D: the sensor range)
+constexpr double kPositionTolerance = 1e-3;  // [m] exact projections: sub-millimetre poses
+constexpr double kRotationTolerance = 0.05;  // [deg]
+
+Tracker make_tracker(const TrackingOptions& options = {}) {
+  return Tracker(options, SyntheticWorld::model(), SyntheticWorld::camera(), kCloseDepth, kScales);
+}
+
+TEST(Tracker, InitialisesOnTheFirstFrameAndFollowsAConstantVelocityPath) {
+  const SyntheticWorld world(800);
+  Tracker tracker = make_tracker();
+  Atlas atlas;
+  for (std::size_t i = 0; i < 25; ++i) {
+    const SE3 truth = camera_pose({0.02 * static_cast<double>(i), 0.0, 0.0}, 0.004 * static_cast<double>(i));
+    const TrackingFrame frame = world.frame(i, truth);
+    const std::size_t features = frame.features.size();
+    const TrackResult result = tracker.track(frame, atlas);
+    ASSERT_EQ(result.state, TrackingState::Ok) << "frame " << i;
+    if (i == 0) {
+      // The map starts at the first frame's pose: a keyframe with a point for every feature.
+      EXPECT_NE(result.new_keyframe, kNoId);
+      EXPECT_EQ(atlas.active().points().size(), features);
+      continue;
+    }
+    // The map's frame is the first camera's; the truth at frame 0 is the identity too.
+    EXPECT_LT(translation_error(result.T_cw, truth), kPositionTolerance) << "frame " << i;
+    EXPECT_LT(rotation_error_deg(result.T_cw, truth), kRotationTolerance) << "frame " << i;
+    EXPECT_GT(result.inliers, 300u);
+  }
+  EXPECT_EQ(atlas.size(), 1u);
+}
+
+// A sudden turn the constant-velocity prediction cannot follow (tens of pixels off): tracking
+// matches the reference keyframe's points by descriptor instead and stays accurate.
+TEST(Tracker, FallsBackToTheReferenceKeyframeWhenTheMotionModelIsWrong) {
+  const SyntheticWorld world(800);
+  Tracker tracker = make_tracker();
+  Atlas atlas;
+  std::size_t i = 0;
+  for (; i < 6; ++i) ASSERT_EQ(tracker.track(world.frame(i, camera_pose({0.03 * i, 0, 0}, 0.0)), atlas).state, TrackingState::Ok);
+  // The camera stops and turns 6 degrees the other way: the prediction is ~0.03 m and ~55 px off.
+  const SE3 turned = camera_pose({0.03 * 5, 0, 0}, -0.105);
+  const TrackResult result = tracker.track(world.frame(i, turned), atlas);
+  ASSERT_EQ(result.state, TrackingState::Ok);
+  EXPECT_LT(translation_error(result.T_cw, turned), kPositionTolerance);
+  EXPECT_LT(rotation_error_deg(result.T_cw, turned), kRotationTolerance);
+}
+
+// No features: recently lost for lost_after_frames frames, then lost; the next frame starts a new
+// map, which initialises on the next good frame at the identity.
+TEST(Tracker, LosesTrackThenStartsANewMap) {
+  const SyntheticWorld world(600);
+  TrackingOptions options;
+  options.lost_after_frames = 3;
+  Tracker tracker = make_tracker(options);
+  Atlas atlas;
+  ASSERT_EQ(tracker.track(world.frame(0, SE3::Identity()), atlas).state, TrackingState::Ok);
+  ASSERT_EQ(tracker.track(world.frame(1, SE3::Identity()), atlas).state, TrackingState::Ok);
+  const TrackingFrame empty = world.frame(2, camera_pose({0, 0, -100.0}, M_PI));  // sees nothing
+  ASSERT_EQ(empty.features.size(), 0u);
+  for (std::size_t k = 0; k < 3; ++k) EXPECT_EQ(tracker.track(empty, atlas).state, TrackingState::RecentlyLost);
+  EXPECT_EQ(tracker.track(empty, atlas).state, TrackingState::Lost);
+  EXPECT_EQ(atlas.size(), 1u);
+  const TrackResult restart = tracker.track(world.frame(10, camera_pose({0.5, 0, 0}, 0.0)), atlas);
+  EXPECT_TRUE(restart.new_map);
+  EXPECT_EQ(restart.state, TrackingState::Ok);  // initialised at once: the frame has depth
+  EXPECT_EQ(atlas.size(), 2u);
+  EXPECT_NE(restart.new_keyframe, kNoId);
+  EXPECT_TRUE(restart.T_cw.isApprox(SE3::Identity()));  // a new map starts at its first frame
+}
+
+// The content rule alone (keyframe_max_frames out of reach): a still camera makes no keyframe; one
+// that slides along a wide wall makes one once it tracks fewer than keyframe_close_tracked close
+// points while more than keyframe_close_untracked new ones are in view (the rule of a map with one
+// keyframe, whose points have one observation each).
+TEST(Tracker, MakesAKeyframeWhenTheViewMovesOnToNewPoints) {
+  const SyntheticWorld world(3000, 12.0);
+  TrackingOptions options;
+  options.keyframe_max_frames = 1000;
+  Tracker tracker = make_tracker(options);
+  Atlas atlas;
+  ASSERT_NE(tracker.track(world.frame(0, SE3::Identity()), atlas).new_keyframe, kNoId);
+  for (std::size_t i = 1; i < 10; ++i) EXPECT_EQ(tracker.track(world.frame(i, SE3::Identity()), atlas).new_keyframe, kNoId);
+  std::size_t frame_of_keyframe = 0;
+  for (std::size_t i = 10; i < 200 && frame_of_keyframe == 0; ++i) {
+    const TrackResult result = tracker.track(world.frame(i, camera_pose({0.05 * (i - 9), 0, 0}, 0.0)), atlas);
+    ASSERT_EQ(result.state, TrackingState::Ok);
+    if (result.new_keyframe != kNoId) frame_of_keyframe = i;
+  }
+  ASSERT_GT(frame_of_keyframe, 10u);
+  EXPECT_EQ(atlas.active().keyframes().size(), 2u);
+  // Threaded mode: no keyframe while keyframe_max_queued wait for local mapping.
+  TrackingFrame busy = world.frame(100, camera_pose({3.0, 0, 0}, 0.0));
+  busy.mapping_queue = static_cast<std::size_t>(options.keyframe_max_queued);
+  EXPECT_EQ(tracker.track(busy, atlas).new_keyframe, kNoId);
+}
+
+}  // namespace
+}  // namespace sp
