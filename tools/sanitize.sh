@@ -19,9 +19,12 @@ cmake --build "$BUILD" --target stillpoint-slam
 SEQUENCE="$ROOT/.cache/sanitize_dynamic_tum_$FRAMES"
 "$ROOT/.venv/bin/stillpoint" sim --scenario dynamic --camera tum --frames "$FRAMES" --out "$SEQUENCE" --reuse > /dev/null
 OUT="$ROOT/out/sanitize-$SANITIZER"
-export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1"
+export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$ROOT/tools/tsan.supp"
 export ASAN_OPTIONS="halt_on_error=1 detect_leaks=1"
-"$BUILD/bin/stillpoint-slam" --config "$SEQUENCE/camera.yaml" --dataset "$SEQUENCE" --out "$OUT" \
+# --threads 1: OpenCV's parallel loops run through TBB, whose synchronisation TSan cannot see in
+# Debian's uninstrumented build (every parallel_for_ would be reported); our own threads (frame
+# reader, local mapping, async segmentation) still run side by side.
+"$BUILD/bin/stillpoint-slam" --threads 1 --config "$SEQUENCE/camera.yaml" --dataset "$SEQUENCE" --out "$OUT" \
   --set dynamic.enabled=true --set dynamic.source=folder --set "dynamic.mask_folder=$SEQUENCE/mask" \
   --set dynamic.policy=async
 echo "sanitize: $SANITIZER: no report (outputs in $OUT)"

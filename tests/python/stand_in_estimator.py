@@ -32,6 +32,7 @@ def main() -> int:
     parser.add_argument("--out", required=True, type=Path)
     parser.add_argument("--sequential", action="store_true")
     parser.add_argument("--set", action="append", default=[])
+    parser.add_argument("--start-frame", type=int, default=0)
     args = parser.parse_args()
     settings = dict(item.split("=", 1) for item in args.set)
     if settings.get("stand_in.fail") == "true":
@@ -39,10 +40,10 @@ def main() -> int:
         return 3
     noise = float(settings.get("stand_in.noise", 0.01))
     lose_after = int(settings.get("stand_in.lose_after", 10**9))
-    rng = np.random.default_rng(int(os.environ.get("STILLPOINT_REPEAT", "0")))
+    rng = np.random.default_rng(int(os.environ.get("STILLPOINT_REPEAT", "0")) + 1000 * args.start_frame)
     gt = read_trajectory(find_groundtruth(args.dataset), allow_duplicates=True)
     lines, frames = [], []
-    for index, stamp in enumerate(frame_timestamps(args.dataset)):
+    for index, stamp in enumerate(frame_timestamps(args.dataset)[args.start_frame :]):
         started = time.perf_counter()
         nearest = int(np.argmin(np.abs(gt.timestamps - stamp)))
         if index >= lose_after or abs(gt.timestamps[nearest] - stamp) > MAX_DIFF:

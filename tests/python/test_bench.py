@@ -163,3 +163,24 @@ def test_modes_choose_how_the_estimator_runs(tmp_path):
     assert "--realtime" in commands["live"] and "--sequential" not in commands["live"]
     assert "--realtime" not in commands["free"] and "--sequential" not in commands["free"]
     assert commands["free"][-2:] == ["--threads", "1"]
+
+
+def test_a_start_frame_sweep_gives_a_spread_to_deterministic_runs(tmp_path):
+    matrix = write_matrix(tmp_path, "  - name: noisy\n    set: {stand_in.noise: 0.05}\n", repeats=1)
+    matrix.write_text(matrix.read_text().replace("repeats: 1\n", "repeats: 1\nstart_frames: [0, 5, 10]\n"))
+    out = tmp_path / "result"
+    assert bench.main(matrix, out, jobs=1) == 0
+    runs = sorted(p.name for p in (out / "runs" / "fixture" / "noisy").iterdir() if p.is_dir())
+    assert runs == ["s0000-00", "s0005-00", "s0010-00"]
+    status = json.loads((out / "runs" / "fixture" / "noisy" / "s0010-00" / "status.json").read_text())
+    assert "--start-frame 10" in " ".join(status["command"])
+    metrics = json.loads((out / "runs" / "fixture" / "noisy" / "s0010-00" / "metrics.json").read_text())
+    assert metrics["coverage"]["fraction"] == 1.0  # coverage counts the frames the run was given
+    cell = json.loads((out / "report.json").read_text())["cells"][0]
+    assert cell["ok"] == 3
+    spread = cell["metrics"]["ape_trans"]["rmse"]
+    assert spread["min"] < spread["max"]
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(matrix.read_text().replace("start_frames: [0, 5, 10]", "start_frames: [0, 0]"))
+    with pytest.raises(StillpointError, match="start_frames"):
+        load_matrix(bad)

@@ -57,10 +57,11 @@ def evaluate_run(spec: RunSpec, options: EvalOptions) -> dict[str, Any]:
         frames=spec.sequence.dataset,
         name=spec.sequence.name,
         label=spec.configuration.name,
-        allow_duplicates=True,
+        first_frame=spec.start_frame,
     )
     _, record = run_evaluation(request)
     record["repeat"] = spec.repeat
+    record["start_frame"] = spec.start_frame
     return record
 
 

@@ -80,6 +80,7 @@ class EvalRequest:
     label: str = "estimate"
     plots: bool = True
     allow_duplicates: bool = True
+    first_frame: int = 0  # coverage counts the frames from this one (a run with --start-frame)
 
     @classmethod
     def from_args(cls, args: argparse.Namespace) -> EvalRequest:
@@ -180,6 +181,8 @@ def run_evaluation(request: EvalRequest) -> tuple[Evaluation, dict]:
     reference = read_trajectory(request.groundtruth, request.ref_format, request.allow_duplicates)
     estimate = read_trajectory(request.estimate, request.est_format, request.allow_duplicates)
     frames: np.ndarray | None = frame_timestamps(request.frames) if request.frames else None
+    if frames is not None:
+        frames = frames[request.first_frame :]
     evaluation = evaluate(reference, estimate, request.options, frames)
     record = {
         "format": METRICS_FORMAT,

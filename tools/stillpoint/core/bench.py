@@ -61,6 +61,9 @@ class Matrix:
     timeout_s: float = DEFAULT_TIMEOUT_S
     eval_options: EvalOptions = field(default_factory=EvalOptions)
     source: Path | None = None
+    # Each run once per start frame (`start_frames: [0, 10, 20]`): deterministic sequential runs
+    # repeat exactly, so the spread of a figure comes from different starts (or sequences).
+    start_frames: list[int] = field(default_factory=lambda: [0])
 
 
 @dataclass
@@ -69,15 +72,26 @@ class RunSpec:
     configuration: Configuration
     repeat: int
     folder: Path
+    start_frame: int = 0
 
     @property
     def key(self) -> str:
-        return f"{self.sequence.name}/{self.configuration.name}/{self.repeat}"
+        start = f"/s{self.start_frame}" if self.start_frame else ""
+        return f"{self.sequence.name}/{self.configuration.name}{start}/{self.repeat}"
 
 
 # ---- matrix file --------------------------------------------------------------------------------
 
-MATRIX_KEYS = {"name", "repeats", "estimator", "timeout_s", "eval", "sequences", "configurations"}
+MATRIX_KEYS = {
+    "name",
+    "repeats",
+    "start_frames",
+    "estimator",
+    "timeout_s",
+    "eval",
+    "sequences",
+    "configurations",
+}
 SEQUENCE_KEYS = {"name", "dataset", "config", "groundtruth", "set", "reference_correction"}
 CONFIGURATION_KEYS = {"name", "set", "mode", "args"}
 EVAL_KEYS = {"max_diff", "align", "n_to_align", "delta_frames", "delta_seconds", "reference_correction"}
@@ -197,6 +211,15 @@ def load_matrix(path: Path) -> Matrix:
     repeats = data.get("repeats", DEFAULT_REPEATS)
     if not isinstance(repeats, int) or repeats < 1:
         problems.append(f"repeats: expected a whole number >= 1, got {repeats!r}")
+    start_frames = data.get("start_frames", [0])
+    if (
+        not isinstance(start_frames, list)
+        or not start_frames
+        or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0 for s in start_frames)
+        or len(set(start_frames)) != len(start_frames)
+    ):
+        problems.append(f"start_frames: expected different whole numbers >= 0, got {start_frames!r}")
+        start_frames = [0]
     estimator = data.get("estimator")
     if estimator is not None:
         if isinstance(estimator, str):
@@ -223,6 +246,7 @@ def load_matrix(path: Path) -> Matrix:
         float(data.get("timeout_s", DEFAULT_TIMEOUT_S)),
         options,
         path,
+        start_frames,
     )
 
 
@@ -237,15 +261,16 @@ def matrix_folder(matrix: Matrix) -> Path | None:
 
 def plan(matrix: Matrix, out: Path) -> list[RunSpec]:
     out = Path(out).resolve()  # the estimator runs in the matrix's folder
+
+    def folder(sequence: Sequence, configuration: Configuration, start: int, repeat: int) -> Path:
+        name = f"s{start:04d}-{repeat:02d}" if matrix.start_frames != [0] else f"{repeat:02d}"
+        return out / "runs" / sequence.name / configuration.name / name
+
     return [
-        RunSpec(
-            sequence,
-            configuration,
-            repeat,
-            out / "runs" / sequence.name / configuration.name / f"{repeat:02d}",
-        )
+        RunSpec(sequence, configuration, repeat, folder(sequence, configuration, start, repeat), start)
         for sequence in matrix.sequences
         for configuration in matrix.configurations
+        for start in matrix.start_frames
         for repeat in range(matrix.repeats)
     ]
 
@@ -276,6 +301,7 @@ def estimator_command(matrix: Matrix, spec: RunSpec, binary: Path) -> list[str]:
         str(spec.folder),
         *MODES.get(spec.configuration.mode, ["--sequential"]),
         *spec.configuration.arguments,
+        *(["--start-frame", str(spec.start_frame)] if spec.start_frame else []),
     ]
     for override in [*spec.sequence.overrides, *spec.configuration.overrides]:
         command += ["--set", override]
