@@ -4,6 +4,7 @@
 #   .venv/bin/stillpoint bench configs/bench/masking.yaml --out out/bench/masking
 name: masking
 repeats: 1
+start_frames: [0, 15]      # two stretches of every sequence: the spread a default must beat
 eval: {max_diff: 0.02, align: se3}
 sequences:
   - name: sim_ideal_rgbd

@@ -10,9 +10,9 @@ import pytest
 
 from fixtures import write_tum
 from stillpoint.cli import bench, compare
-from stillpoint.core.bench import load_matrix
 from stillpoint.core.compare import improvement, reduction
 from stillpoint.errors import StillpointError
+from stillpoint.runner.bench import load_matrix
 
 STAND_IN = Path(__file__).with_name("stand_in_estimator.py")
 
@@ -147,7 +147,7 @@ def test_reduction_and_improvement_conventions():
 
 
 def test_modes_choose_how_the_estimator_runs(tmp_path):
-    from stillpoint.core.bench import estimator_command, plan
+    from stillpoint.runner.bench import estimator_command, plan
 
     matrix = write_matrix(
         tmp_path,

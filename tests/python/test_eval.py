@@ -11,10 +11,10 @@ from evo.core import lie_algebra, metrics
 from evo.core.trajectory import PoseTrajectory3D
 
 from stillpoint.cli import main
-from stillpoint.cli.eval import EvalRequest, run_evaluation
 from stillpoint.core.evaluation import EvalOptions, evaluate, pairs_by_seconds
 from stillpoint.errors import StillpointError
 from stillpoint.io.trajectory_files import TrajectoryFileError, read_trajectory
+from stillpoint.runner.evaluate import EvalRequest, run_evaluation
 
 RATE = 10.0  # Hz
 

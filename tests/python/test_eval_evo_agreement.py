@@ -9,8 +9,8 @@ from pathlib import Path
 import pytest
 from evo.tools import file_interface
 
-from stillpoint.cli.eval import EvalRequest, run_evaluation
 from stillpoint.core.evaluation import STATISTICS, EvalOptions
+from stillpoint.runner.evaluate import EvalRequest, run_evaluation
 
 EVO_BIN = Path(sys.executable).parent
 TOLERANCE = 1e-9

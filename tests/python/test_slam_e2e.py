@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 import yaml
 
-from stillpoint.cli.eval import EvalRequest, run_evaluation
 from stillpoint.core.evaluation import EvalOptions
 from stillpoint.core.mask_quality import score_masks
 from stillpoint.paths import segment_binary
+from stillpoint.runner.evaluate import EvalRequest, run_evaluation
 from stillpoint.sim.generate import SimRequest, generate
 
 pytestmark = pytest.mark.slow  # every test here runs SLAM over a sequence

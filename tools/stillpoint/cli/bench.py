@@ -9,14 +9,14 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from stillpoint.cli.eval import EvalRequest, run_evaluation
-from stillpoint.core.bench import TRAJECTORY_FILE, Cell, Matrix, RunSpec, load_matrix, run_matrix, summarise
 from stillpoint.core.evaluation import EvalOptions
 from stillpoint.core.tables import format_table
 from stillpoint.errors import StillpointError
 from stillpoint.io.atomic import write_text_atomically
 from stillpoint.io.datasets import find_groundtruth
 from stillpoint.paths import slam_binary
+from stillpoint.runner.bench import TRAJECTORY_FILE, Cell, Matrix, RunSpec, load_matrix, run_matrix, summarise
+from stillpoint.runner.evaluate import EvalRequest, run_evaluation
 
 REPORT_ROWS = (
     ("ape_trans", "rmse"),

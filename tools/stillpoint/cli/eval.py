@@ -4,20 +4,14 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
 from stillpoint.core.corrections import CORRECTIONS
-from stillpoint.core.evaluation import STATISTICS, EvalOptions, Evaluation, evaluate
+from stillpoint.core.evaluation import STATISTICS, EvalOptions, Evaluation
 from stillpoint.core.tables import format_table
 from stillpoint.io.atomic import atomic_directory
-from stillpoint.io.datasets import frame_timestamps
-from stillpoint.io.trajectory_files import FORMATS, read_trajectory
-
-METRICS_FORMAT = "stillpoint-metrics"
-METRICS_VERSION = 1
+from stillpoint.io.trajectory_files import FORMATS
+from stillpoint.runner.evaluate import EvalRequest, run_evaluation, write_plots
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -64,50 +58,32 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     # The default since the strict check became opt-in; accepted so that older commands still run.
     parser.add_argument("--allow-duplicate-stamps", action="store_true", help=argparse.SUPPRESS)
-    parser.set_defaults(handler=lambda args, extra: main(EvalRequest.from_args(args)))
+    parser.set_defaults(handler=lambda args, extra: main(request_from_args(args)))
 
 
-@dataclass
-class EvalRequest:
-    groundtruth: Path
-    estimate: Path
-    out: Path | None = None
-    options: EvalOptions | None = None
-    ref_format: str = "auto"
-    est_format: str = "auto"
-    frames: Path | None = None
-    name: str | None = None
-    label: str = "estimate"
-    plots: bool = True
-    allow_duplicates: bool = True
-    first_frame: int = 0  # coverage counts the frames from this one (a run with --start-frame)
-
-    @classmethod
-    def from_args(cls, args: argparse.Namespace) -> EvalRequest:
-        align = (
-            "sim3" if args.scale else "origin" if args.align_origin else "none" if args.no_align else "se3"
-        )
-        options = EvalOptions(
-            max_diff=args.max_diff,
-            align=align,
-            n_to_align=args.n_to_align,
-            delta_frames=args.delta_frames,
-            delta_seconds=args.delta_seconds,
-            reference_correction=args.reference_correction,
-        )
-        return cls(
-            args.groundtruth,
-            args.estimate,
-            args.out,
-            options,
-            args.ref_format,
-            args.est_format,
-            args.frames,
-            args.name,
-            args.label,
-            not args.no_plots,
-            not args.strict_stamps,
-        )
+def request_from_args(args: argparse.Namespace) -> EvalRequest:
+    align = "sim3" if args.scale else "origin" if args.align_origin else "none" if args.no_align else "se3"
+    options = EvalOptions(
+        max_diff=args.max_diff,
+        align=align,
+        n_to_align=args.n_to_align,
+        delta_frames=args.delta_frames,
+        delta_seconds=args.delta_seconds,
+        reference_correction=args.reference_correction,
+    )
+    return EvalRequest(
+        args.groundtruth,
+        args.estimate,
+        args.out,
+        options,
+        args.ref_format,
+        args.est_format,
+        args.frames,
+        args.name,
+        args.label,
+        not args.no_plots,
+        not args.strict_stamps,
+    )
 
 
 def metrics_table(evaluation: Evaluation, style: str = "text") -> str:
@@ -133,67 +109,6 @@ def summary_lines(evaluation: Evaluation) -> list[str]:
             f"{len(cover.gaps)} gap(s), longest {cover.longest_gap:.2f} s"
         )
     return lines
-
-
-def write_plots(evaluation: Evaluation, folder: Path) -> list[str]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from stillpoint.plots import plot_colored_trajectory, plot_error_over_time, plot_trajectories
-
-    ref, est = evaluation.reference.positions_xyz, evaluation.estimate.positions_xyz
-    written = []
-    figure, axes = plt.subplots(1, 2, figsize=(11, 5))
-    plot_trajectories(axes[0], ref, est, "xy")
-    axes[0].set_title("top view")
-    plot_trajectories(axes[1], ref, est, "xz")
-    axes[1].set_title("side view")
-    figure.tight_layout()
-    figure.savefig(folder / "trajectory.png", dpi=110)
-    written.append("trajectory.png")
-    ape = evaluation.metrics["ape_trans"]
-    figure, ax = plt.subplots(figsize=(6.5, 5))
-    plot_colored_trajectory(ax, est, ape.errors, "xy", ape.unit, reference_xyz=ref)
-    ax.set_title("estimate coloured by APE (top view)")
-    figure.tight_layout()
-    figure.savefig(folder / "trajectory_ape.png", dpi=110)
-    written.append("trajectory_ape.png")
-    for name, metric, title in (
-        ("ape_over_time.png", ape, "APE (translation)"),
-        (
-            "rpe_over_time.png",
-            evaluation.metrics[f"rpe_trans_{evaluation.options.delta_frames}f"],
-            "RPE (translation)",
-        ),
-    ):
-        figure, ax = plt.subplots(figsize=(8, 3.5))
-        plot_error_over_time(ax, metric, title)
-        figure.tight_layout()
-        figure.savefig(folder / name, dpi=110)
-        written.append(name)
-    plt.close("all")
-    return written
-
-
-def run_evaluation(request: EvalRequest) -> tuple[Evaluation, dict]:
-    reference = read_trajectory(request.groundtruth, request.ref_format, request.allow_duplicates)
-    estimate = read_trajectory(request.estimate, request.est_format, request.allow_duplicates)
-    frames: np.ndarray | None = frame_timestamps(request.frames) if request.frames else None
-    if frames is not None:
-        frames = frames[request.first_frame :]
-    evaluation = evaluate(reference, estimate, request.options, frames)
-    record = {
-        "format": METRICS_FORMAT,
-        "version": METRICS_VERSION,
-        "sequence": request.name or request.estimate.resolve().parent.name,
-        "label": request.label,
-        "groundtruth": str(request.groundtruth),
-        "estimate": str(request.estimate),
-        **evaluation.to_json(),
-    }
-    return evaluation, record
 
 
 def main(request: EvalRequest) -> int:
