@@ -1,9 +1,9 @@
 #pragma once
 // The one place where Stillpoint's executables exit: parse the command line, run, and turn an
 // sp::Error into one clear message and exit code 1 (usage errors: 2). The library only throws.
-#include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include <exception>
 #include <iostream>

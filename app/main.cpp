@@ -1,7 +1,7 @@
 // stillpoint-slam: command line -> config -> dataset -> outputs. The only place that exits: the
 // library throws sp::Error, and main() turns it into one clear message and a non-zero exit code.
-#include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 
 #include <algorithm>
 #include <atomic>
@@ -71,8 +71,7 @@ void add_options(CLI::App& app, Arguments& args) {
   app.add_flag("--dry-run", args.dry_run, "validate the config and every dataset frame, print a summary");
   app.add_flag("--print-config", args.print_config, "print the resolved configuration as YAML");
   sp::app::add_log_level_option(app, args.log_level);
-  app.set_version_flag("--version", std::string("stillpoint-slam ") + STILLPOINT_VERSION +
-                                        "\nOpenCV " + CV_VERSION);
+  app.set_version_flag("--version", std::string("stillpoint-slam ") + STILLPOINT_VERSION + "\nOpenCV " + CV_VERSION);
 }
 
 int run(const Arguments& args) {

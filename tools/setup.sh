@@ -14,7 +14,7 @@ JOBS="${STILLPOINT_JOBS:-$(nproc)}"
 APT_PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libopencv-dev libeigen3-dev libceres-dev libyaml-cpp-dev libcli11-dev libspdlog-dev
-  libgtest-dev libbenchmark-dev nlohmann-json3-dev
+  libgtest-dev libbenchmark-dev nlohmann-json3-dev clang-format clang-tidy
 )
 
 say() { printf '[setup] %s\n' "$*"; }

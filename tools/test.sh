@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
-# Runs every test: setup (tools/setup.sh), ruff, the C++ suites (ctest) and the Python suites
+# Runs every test: setup (tools/setup.sh), C++ lint (tools/lint.sh), ruff, the C++ suites (ctest) and the Python suites
 # (pytest). Fails if either runner runs no test.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_DIR="${STILLPOINT_BUILD_DIR:-$ROOT/build}"
 "$ROOT/tools/setup.sh"
+
+"$ROOT/tools/lint.sh"
 
 echo "[test] ruff"
 "$ROOT/.venv/bin/ruff" check "$ROOT/tools" "$ROOT/tests/python"

@@ -15,8 +15,7 @@ void CameraOptions::check(Issues& issues, const std::string& prefix) const {
   if (type != SensorType::Stereo) return;
   if (rectified) {
     if (baseline <= 0.0) {
-      issues.add(key_path(prefix, "baseline"), std::to_string(baseline),
-                 "a baseline > 0 [m] for rectified stereo");
+      issues.add(key_path(prefix, "baseline"), std::to_string(baseline), "a baseline > 0 [m] for rectified stereo");
     }
     return;
   }

@@ -66,7 +66,8 @@ struct CameraOptions {
     v("type", type, Spec("sensor: rgbd or stereo").required());
     v("width", width, Spec("image width [px]").required().positive());
     v("height", height, Spec("image height [px]").required().positive());
-    v("fps", fps, Spec("nominal frame rate [Hz]").positive());
+    v("fps", fps,
+      Spec("nominal frame rate [Hz]; a dataset whose frames come 20 % faster or slower is named").positive());
     left.visit(v);
     v("depth_factor", depth_factor, Spec("rgbd: raw depth units per metre").positive());
     v("virtual_baseline", virtual_baseline,

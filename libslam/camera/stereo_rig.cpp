@@ -14,9 +14,7 @@ cv::Mat camera_matrix(const PinholeOptions& k) {
   return (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
 }
 
-cv::Mat distortion(const PinholeOptions& k) {
-  return (cv::Mat_<double>(1, 5) << k.k1, k.k2, k.p1, k.p2, k.k3);
-}
+cv::Mat distortion(const PinholeOptions& k) { return (cv::Mat_<double>(1, 5) << k.k1, k.k2, k.p1, k.p2, k.k3); }
 
 // stereoRectify's alpha: 0 keeps only pixels valid in both rectified images (no black borders).
 constexpr double kRectifyAlphaValidOnly = 0.0;
@@ -45,8 +43,8 @@ StereoRig::StereoRig(const CameraOptions& camera) {
   const cv::Size size(camera.width, camera.height);
   cv::Mat R1, R2, P1, P2, Q;
   cv::stereoRectify(camera_matrix(camera.left), distortion(camera.left), camera_matrix(*camera.right),
-                    distortion(*camera.right), size, R, t, R1, R2, P1, P2, Q,
-                    cv::CALIB_ZERO_DISPARITY, kRectifyAlphaValidOnly, size);
+                    distortion(*camera.right), size, R, t, R1, R2, P1, P2, Q, cv::CALIB_ZERO_DISPARITY,
+                    kRectifyAlphaValidOnly, size);
   PinholeOptions k;
   k.fx = P1.at<double>(0, 0);
   k.fy = P1.at<double>(1, 1);
@@ -56,15 +54,17 @@ StereoRig::StereoRig(const CameraOptions& camera) {
   // P2 = [fx 0 cx -fx*b; ...] for a horizontal rig.
   baseline_ = -P2.at<double>(0, 3) / P2.at<double>(0, 0);
   if (!(baseline_ > 0.0)) {
-    throw ConfigError("camera.right_from_left does not put the right camera to the right of the left "
-                      "one (rectified baseline " + std::to_string(baseline_) + " m)");
+    throw ConfigError(
+        "camera.right_from_left does not put the right camera to the right of the left "
+        "one (rectified baseline " +
+        std::to_string(baseline_) + " m)");
   }
   cv::cv2eigen(R1, R_left_);
   cv::cv2eigen(R2, R_right_);
-  cv::initUndistortRectifyMap(camera_matrix(camera.left), distortion(camera.left), R1, P1, size,
-                              CV_32FC1, map_left_x_, map_left_y_);
-  cv::initUndistortRectifyMap(camera_matrix(*camera.right), distortion(*camera.right), R2, P2, size,
-                              CV_32FC1, map_right_x_, map_right_y_);
+  cv::initUndistortRectifyMap(camera_matrix(camera.left), distortion(camera.left), R1, P1, size, CV_32FC1, map_left_x_,
+                              map_left_y_);
+  cv::initUndistortRectifyMap(camera_matrix(*camera.right), distortion(*camera.right), R2, P2, size, CV_32FC1,
+                              map_right_x_, map_right_y_);
 }
 
 void StereoRig::rectify(const cv::Mat& left_raw, const cv::Mat& right_raw, cv::Mat& left_out,

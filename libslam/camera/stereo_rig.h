@@ -25,8 +25,7 @@ class StereoRig {
   double bf() const { return rectified_.intrinsics().fx * baseline_; }
 
   // Remaps a raw pair into the rectified geometry (a copy when already rectified).
-  void rectify(const cv::Mat& left_raw, const cv::Mat& right_raw, cv::Mat& left_out,
-               cv::Mat& right_out) const;
+  void rectify(const cv::Mat& left_raw, const cv::Mat& right_raw, cv::Mat& left_out, cv::Mat& right_out) const;
   // The left image alone (any type, e.g. colour for segmentation) in the rectified geometry.
   cv::Mat rectify_left(const cv::Mat& left_raw) const;
   // Where a raw pixel lands in the rectified left / right image.
@@ -36,8 +35,7 @@ class StereoRig {
   const Eigen::Matrix3d& rectified_from_raw_left() const { return R_left_; }
 
  private:
-  Eigen::Vector2d rectify_point(const PinholeCamera& raw, const Eigen::Matrix3d& R,
-                                const Eigen::Vector2d& pixel) const;
+  Eigen::Vector2d rectify_point(const PinholeCamera& raw, const Eigen::Matrix3d& R, const Eigen::Vector2d& pixel) const;
 
   bool already_rectified_ = true;
   PinholeCamera rectified_;

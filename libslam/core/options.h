@@ -114,12 +114,10 @@ template <class T>
 std::string spec_problem(const T& value, const Spec& spec) {
   if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
     return spec.number_problem(static_cast<double>(value));
-  } else if constexpr (std::is_same_v<T, std::vector<double>> ||
-                       std::is_same_v<T, std::vector<std::string>>) {
+  } else if constexpr (std::is_same_v<T, std::vector<double>> || std::is_same_v<T, std::vector<std::string>>) {
     const auto length = spec.exact_length();
     if (length && !value.empty() && value.size() != *length) {
-      return "a list of exactly " + std::to_string(*length) + " items (got " +
-             std::to_string(value.size()) + ")";
+      return "a list of exactly " + std::to_string(*length) + " items (got " + std::to_string(value.size()) + ")";
     }
   }
   return "";
@@ -133,8 +131,7 @@ std::string value_text(const T& value) {
     out << enum_to_string(value);
   } else if constexpr (std::is_same_v<T, ConfigPath>) {
     out << value.value.string();
-  } else if constexpr (std::is_same_v<T, std::vector<double>> ||
-                       std::is_same_v<T, std::vector<std::string>>) {
+  } else if constexpr (std::is_same_v<T, std::vector<double>> || std::is_same_v<T, std::vector<std::string>>) {
     out << value.size() << " items";
   } else {
     out << value;
@@ -179,6 +176,5 @@ void validate(const Options& options, Issues& issues, const std::string& prefix)
   copy.visit(checker);
   options.check(issues, prefix);
 }
-
 
 }  // namespace sp

@@ -15,8 +15,7 @@ SE3 se3_from_translation_quaternion(const Eigen::Vector3d& t, const Eigen::Quate
 
 SE3 se3_from_row_major(const std::vector<double>& values) {
   if (values.size() != 16 && values.size() != 12) {
-    throw Error("a rigid transform needs 12 (3x4) or 16 (4x4) numbers, got " +
-                std::to_string(values.size()));
+    throw Error("a rigid transform needs 12 (3x4) or 16 (4x4) numbers, got " + std::to_string(values.size()));
   }
   Eigen::Matrix3d R;
   Eigen::Vector3d t;

@@ -45,8 +45,7 @@ std::string format_seconds(Timestamp t) {
   char buffer[40];
   const std::int64_t whole = t.ns / kNsPerSecond;
   const std::int64_t fraction = t.ns % kNsPerSecond;
-  std::snprintf(buffer, sizeof(buffer), "%lld.%09lld", static_cast<long long>(whole),
-                static_cast<long long>(fraction));
+  std::snprintf(buffer, sizeof(buffer), "%lld.%09lld", static_cast<long long>(whole), static_cast<long long>(fraction));
   return buffer;
 }
 

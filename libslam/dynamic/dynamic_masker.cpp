@@ -24,7 +24,8 @@ DynamicMasker::DynamicMasker(const DynamicOptions& options, bool threaded, std::
   if (options_.policy == MaskPolicy::Async && threaded) {
     scheduler_ = std::make_unique<ThreadedScheduler>(*source_);
   } else {
-    const std::size_t lag = options_.policy == MaskPolicy::Async ? static_cast<std::size_t>(options_.sequential_lag_frames) : 0;
+    const std::size_t lag =
+        options_.policy == MaskPolicy::Async ? static_cast<std::size_t>(options_.sequential_lag_frames) : 0;
     scheduler_ = std::make_unique<LaggedScheduler>(*source_, lag);
   }
 }

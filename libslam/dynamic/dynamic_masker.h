@@ -15,12 +15,12 @@
 namespace sp {
 
 struct FrameMask {
-  ExclusionMask mask;             // dilated; empty while no segmentation has arrived
-  long source_frame = -1;         // the frame whose segmentation the mask comes from; -1 none
-  bool fresh = false;             // a segmentation arrived for this frame
-  double segment_ms = 0.0;        // time that segmentation took (when fresh)
-  double propagate_ms = 0.0;      // time spent carrying the mask to this frame
-  int margin_px = 0;              // propagation margin added (on top of dynamic.dilation_px)
+  ExclusionMask mask;         // dilated; empty while no segmentation has arrived
+  long source_frame = -1;     // the frame whose segmentation the mask comes from; -1 none
+  bool fresh = false;         // a segmentation arrived for this frame
+  double segment_ms = 0.0;    // time that segmentation took (when fresh)
+  double propagate_ms = 0.0;  // time spent carrying the mask to this frame
+  int margin_px = 0;          // propagation margin added (on top of dynamic.dilation_px)
   // When fresh and late: the segmentation's own mask (dilated), in the pixels of `source_frame`.
   cv::Mat source_mask;
 };

@@ -24,7 +24,8 @@ const EnumNames<MaskPolicy>& enum_names(MaskPolicy) {
 }
 
 const EnumNames<MaskPropagation>& enum_names(MaskPropagation) {
-  static const EnumNames<MaskPropagation> names{{MaskPropagation::Dense, "dense"}, {MaskPropagation::Sparse, "sparse"}, {MaskPropagation::None, "none"}};
+  static const EnumNames<MaskPropagation> names{
+      {MaskPropagation::Dense, "dense"}, {MaskPropagation::Sparse, "sparse"}, {MaskPropagation::None, "none"}};
   return names;
 }
 

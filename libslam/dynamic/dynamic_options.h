@@ -32,21 +32,21 @@ enum class MaskPropagation {
 const EnumNames<MaskPropagation>& enum_names(MaskPropagation);
 
 struct DynamicOptions {
-  bool enabled = true;                           // mask dynamic objects (the opt-out: false)
-  MaskSource source = MaskSource::Yolo;          // where masks come from
-  ConfigPath model;                              // YOLO-seg ONNX file (relative to the config file)
-  ConfigPath mask_folder;                        // folder source: PNG masks named like the frames
-  MaskPolicy policy = MaskPolicy::Sync;          // sync or async segmentation
-  std::vector<std::string> classes{"person"};    // COCO class names treated as dynamic
-  double confidence = 0.5;                       // minimum class score of a detection
-  double nms_iou = 0.6;                          // IoU above which the weaker box is suppressed
-  double mask_threshold = 0.5;                   // sigmoid(coefficients . prototypes) threshold
-  int input_width = 640;                         // network input width [px], multiple of 32
-  int input_height = 640;                        // network input height [px], multiple of 32
-  int dilation_px = 5;                           // grow masks by this many pixels
+  bool enabled = true;                                   // mask dynamic objects (the opt-out: false)
+  MaskSource source = MaskSource::Yolo;                  // where masks come from
+  ConfigPath model;                                      // YOLO-seg ONNX file (relative to the config file)
+  ConfigPath mask_folder;                                // folder source: PNG masks named like the frames
+  MaskPolicy policy = MaskPolicy::Sync;                  // sync or async segmentation
+  std::vector<std::string> classes{"person"};            // COCO class names treated as dynamic
+  double confidence = 0.5;                               // minimum class score of a detection
+  double nms_iou = 0.6;                                  // IoU above which the weaker box is suppressed
+  double mask_threshold = 0.5;                           // sigmoid(coefficients . prototypes) threshold
+  int input_width = 640;                                 // network input width [px], multiple of 32
+  int input_height = 640;                                // network input height [px], multiple of 32
+  int dilation_px = 5;                                   // grow masks by this many pixels
   MaskPropagation propagation = MaskPropagation::Dense;  // async: how an older mask reaches the frame
-  int sequential_lag_frames = 4;                 // async in --sequential runs: frames a mask arrives late
-  double async_margin_per_frame = 2.0;           // async: an older mask grows this much per frame of age [px]
+  int sequential_lag_frames = 4;                         // async in --sequential runs: frames a mask arrives late
+  double async_margin_per_frame = 2.0;                   // async: an older mask grows this much per frame of age [px]
 
   template <class V>
   void visit(V& v) {

@@ -47,8 +47,7 @@ cv::Mat move_and_grow(const cv::Mat& mask, const cv::Mat& warp, int margin) {
 
 }  // namespace
 
-MaskPropagator::MaskPropagator(MaskPropagation mode, PropagationOptions options)
-    : mode_(mode), options_(options) {
+MaskPropagator::MaskPropagator(MaskPropagation mode, PropagationOptions options) : mode_(mode), options_(options) {
   if (mode_ == MaskPropagation::Dense) dis_ = cv::DISOpticalFlow::create(options_.dense_preset);
 }
 
@@ -68,7 +67,8 @@ cv::Mat pull(const cv::Mat& mask, const cv::Mat& backflow) {
   for (int y = 0; y < map.rows; ++y) {
     const cv::Vec2f* f = backflow.ptr<cv::Vec2f>(y);
     cv::Vec2f* m = map.ptr<cv::Vec2f>(y);
-    for (int x = 0; x < map.cols; ++x) m[x] = cv::Vec2f(static_cast<float>(x) + f[x][0], static_cast<float>(y) + f[x][1]);
+    for (int x = 0; x < map.cols; ++x)
+      m[x] = cv::Vec2f(static_cast<float>(x) + f[x][0], static_cast<float>(y) + f[x][1]);
   }
   cv::Mat out;
   cv::remap(mask, out, map, cv::noArray(), cv::INTER_NEAREST, cv::BORDER_CONSTANT, 0);
@@ -112,8 +112,9 @@ PropagatedMask MaskPropagator::advance_dense(std::size_t frame, const cv::Mat& g
   cv::Mat full;
   cv::resize(carried_small_, full, grey.size(), 0, 0, cv::INTER_NEAREST);
   const double age = static_cast<double>(frame - source_->frame);
-  out.margin_px = complete ? std::min(options_.max_margin_px, static_cast<int>(std::ceil(options_.dense_margin_per_frame * age)))
-                           : options_.max_margin_px;
+  out.margin_px =
+      complete ? std::min(options_.max_margin_px, static_cast<int>(std::ceil(options_.dense_margin_per_frame * age)))
+               : options_.max_margin_px;
   out.mask = full;
   out.grown = false;  // one distance transform for margin and dilation together (DynamicMasker)
   return out;
@@ -150,15 +151,16 @@ void MaskPropagator::reset(FrameSegmentation segmentation) {
     cv::Mat inner;
     cv::erode(mask, inner, core);
     Track track = corners(inner, options_.corners_per_instance);
-    if (static_cast<int>(track.source.size()) < options_.min_corners) track = corners(mask, options_.corners_per_instance);
+    if (static_cast<int>(track.source.size()) < options_.min_corners)
+      track = corners(mask, options_.corners_per_instance);
     tracks_.push_back(std::move(track));
   }
   const cv::Size window(options_.flow_window_px, options_.flow_window_px);
   cv::buildOpticalFlowPyramid(source_->grey, source_pyramid_, window, options_.flow_levels);
 }
 
-cv::Mat MaskPropagator::fit(Track& track, const std::vector<cv::Point2f>& moved, const std::vector<unsigned char>& status,
-                            std::size_t offset, double& residual_px) const {
+cv::Mat MaskPropagator::fit(Track& track, const std::vector<cv::Point2f>& moved,
+                            const std::vector<unsigned char>& status, std::size_t offset, double& residual_px) const {
   residual_px = 0.0;
   std::vector<cv::Point2f> from, to;
   for (std::size_t i = 0; i < track.source.size(); ++i) {
@@ -229,9 +231,10 @@ PropagatedMask MaskPropagator::advance_sparse(const cv::Mat& grey, const CameraP
     // Seeded by the last frame, only the last frame's motion is left to find: fewer levels, whose
     // coarse windows would otherwise mix a person's motion with the background's around it.
     const int levels = all_guessed ? options_.seeded_flow_levels : options_.flow_levels;
-    cv::calcOpticalFlowPyrLK(source_pyramid_, pyramid, from, guess, status, error, window, levels,
-                             cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, kFlowIterations, kFlowEpsilon),
-                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    cv::calcOpticalFlowPyrLK(
+        source_pyramid_, pyramid, from, guess, status, error, window, levels,
+        cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, kFlowIterations, kFlowEpsilon),
+        cv::OPTFLOW_USE_INITIAL_FLOW);
   }
   std::vector<cv::Mat> motions;
   std::vector<double> residuals;
@@ -244,16 +247,15 @@ PropagatedMask MaskPropagator::advance_sparse(const cv::Mat& grey, const CameraP
     residuals.push_back(residual);
     offset += track.source.size();
   }
-  const cv::Mat camera = !motions.empty() && !motions[0].empty() ? motions[0]
-                         : prior                                  ? cv::Mat(*prior)
-                                                                  : cv::Mat();
+  const cv::Mat camera = !motions.empty() && !motions[0].empty() ? motions[0] : prior ? cv::Mat(*prior) : cv::Mat();
   out.mask = cv::Mat::zeros(grey.size(), CV_8UC1);
   for (std::size_t i = 0; i < instance_masks_.size(); ++i) {
     const cv::Mat& own = motions[i + 1];
     // An instance that only follows the camera may have walked anywhere near: the largest margin.
-    const int margin = own.empty() ? options_.max_margin_px
-                                   : std::min(options_.max_margin_px,
-                                              static_cast<int>(std::ceil(options_.margin_per_residual * residuals[i + 1])));
+    const int margin = own.empty()
+                           ? options_.max_margin_px
+                           : std::min(options_.max_margin_px,
+                                      static_cast<int>(std::ceil(options_.margin_per_residual * residuals[i + 1])));
     out.mask |= move_and_grow(instance_masks_[i], own.empty() ? camera : own, margin);
     out.margin_px = std::max(out.margin_px, margin);
   }

@@ -31,33 +31,33 @@
 namespace sp {
 
 struct PropagationOptions {
-  int corners_per_instance = 60;       // corners tracked per instance
-  int background_corners = 150;        // corners outside all masks (the camera's motion)
-  int min_corners = 6;                 // fewer tracked corners: the instance follows the camera
-  double corner_quality = 0.01;        // goodFeaturesToTrack quality level
-  double corner_spacing_px = 5.0;      // minimum distance between corners
-  int flow_window_px = 21;             // Lucas-Kanade window
-  int flow_levels = 4;                 // pyramid levels above the image
-  int seeded_flow_levels = 1;          // levels when seeded by the previous frame's estimate
-  double ransac_threshold_px = 2.0;    // inlier threshold of the similarity fit
-  double margin_per_residual = 2.0;    // margin = this x the median residual of the fit [px]
-  int max_margin_px = 40;              // margin cap, and the margin of an instance that only follows the camera
-  double max_scale_change = 1.5;       // a fit scaling the mask more (or less than the inverse) is rejected
-  double min_inlier_share = 0.5;       // a fit explaining fewer of the tracked corners is rejected
-  int dense_downscale = 2;             // dense flow at 1/this of the image resolution
+  int corners_per_instance = 60;     // corners tracked per instance
+  int background_corners = 150;      // corners outside all masks (the camera's motion)
+  int min_corners = 6;               // fewer tracked corners: the instance follows the camera
+  double corner_quality = 0.01;      // goodFeaturesToTrack quality level
+  double corner_spacing_px = 5.0;    // minimum distance between corners
+  int flow_window_px = 21;           // Lucas-Kanade window
+  int flow_levels = 4;               // pyramid levels above the image
+  int seeded_flow_levels = 1;        // levels when seeded by the previous frame's estimate
+  double ransac_threshold_px = 2.0;  // inlier threshold of the similarity fit
+  double margin_per_residual = 2.0;  // margin = this x the median residual of the fit [px]
+  int max_margin_px = 40;            // margin cap, and the margin of an instance that only follows the camera
+  double max_scale_change = 1.5;     // a fit scaling the mask more (or less than the inverse) is rejected
+  double min_inlier_share = 0.5;     // a fit explaining fewer of the tracked corners is rejected
+  int dense_downscale = 2;           // dense flow at 1/this of the image resolution
   int dense_preset = cv::DISOpticalFlow::PRESET_ULTRAFAST;  // DIS quality/speed preset
-  double dense_margin_per_frame = 2.0; // dense: margin [px] per frame of the mask's age
-  std::size_t dense_history = 64;      // dense: backward flows kept (longer lags fall back to `none` + max margin)
+  double dense_margin_per_frame = 2.0;                      // dense: margin [px] per frame of the mask's age
+  std::size_t dense_history = 64;  // dense: backward flows kept (longer lags fall back to `none` + max margin)
 };
 
 // Rotation homography (pixels of `from_frame` -> pixels of the current frame), when known.
 using CameraPrior = std::optional<cv::Matx33d>;
 
 struct PropagatedMask {
-  cv::Mat mask;               // CV_8UC1, 255 = dynamic, in the current frame; empty before any segmentation
+  cv::Mat mask;  // CV_8UC1, 255 = dynamic, in the current frame; empty before any segmentation
   std::size_t source_frame = 0;
-  int margin_px = 0;          // largest margin of an instance
-  bool grown = true;          // false: `mask` is not grown yet, the caller grows it by margin_px (dense)
+  int margin_px = 0;  // largest margin of an instance
+  bool grown = true;  // false: `mask` is not grown yet, the caller grows it by margin_px (dense)
 };
 
 class MaskPropagator {
@@ -97,7 +97,7 @@ class MaskPropagator {
   cv::Mat previous_small_;
   std::size_t previous_frame_ = 0;
   std::map<std::size_t, cv::Mat> backflow_;  // frame f -> flow from f back to f - 1 (small, CV_32FC2)
-  cv::Mat carried_small_;                   // the mask carried to carried_frame_ (small)
+  cv::Mat carried_small_;                    // the mask carried to carried_frame_ (small)
   std::size_t carried_frame_ = 0;
   bool carried_valid_ = false;
 };

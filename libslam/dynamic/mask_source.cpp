@@ -46,8 +46,7 @@ Segmentation FolderMasks::segment(const FrameImage& frame) {
     instance.box = cv::boundingRect(instance.mask);
     result.instances.push_back(std::move(instance));
   }
-  result.milliseconds =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+  result.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
   return result;
 }
 

@@ -34,10 +34,10 @@ struct Segmentation {
 
 // One frame as a source sees it.
 struct FrameImage {
-  std::size_t index = 0;            // frame index in the dataset
-  std::filesystem::path path;       // the primary image file (folder masks are named after it)
-  cv::Mat image;                    // BGR or grey, in the geometry the features are extracted in
-  cv::Mat grey;                     // its grey version when the caller has one (else made when needed)
+  std::size_t index = 0;       // frame index in the dataset
+  std::filesystem::path path;  // the primary image file (folder masks are named after it)
+  cv::Mat image;               // BGR or grey, in the geometry the features are extracted in
+  cv::Mat grey;                // its grey version when the caller has one (else made when needed)
 };
 
 class MaskSourceBase {

@@ -6,7 +6,8 @@ namespace sp {
 
 namespace {
 FrameSegmentation segment_frame(MaskSourceBase& source, const FrameImage& frame) {
-  return FrameSegmentation{frame.index, source.segment(frame), frame.grey.empty() ? grey_image(frame.image) : frame.grey};
+  return FrameSegmentation{frame.index, source.segment(frame),
+                           frame.grey.empty() ? grey_image(frame.image) : frame.grey};
 }
 }  // namespace
 

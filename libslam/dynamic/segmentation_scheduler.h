@@ -54,7 +54,7 @@ class LaggedScheduler final : public SegmentationScheduler {
   MaskSourceBase& source_;
   std::size_t lag_frames_;
   bool started_ = false;
-  std::optional<FrameImage> waiting_;       // offered while busy
+  std::optional<FrameImage> waiting_;  // offered while busy
   bool keep_waiting_ = false;
   std::size_t release_at_ = 0;              // frame at which `busy_` is released
   std::optional<FrameSegmentation> busy_;   // computed, not yet released

@@ -62,7 +62,8 @@ LetterboxGeometry letterbox_geometry(cv::Size image, cv::Size input) {
 
 cv::Mat letterbox(const cv::Mat& image, cv::Size input, const LetterboxGeometry& g) {
   cv::Mat resized;
-  const cv::Size size(static_cast<int>(std::lround(image.cols * g.scale)), static_cast<int>(std::lround(image.rows * g.scale)));
+  const cv::Size size(static_cast<int>(std::lround(image.cols * g.scale)),
+                      static_cast<int>(std::lround(image.rows * g.scale)));
   cv::resize(image, resized, size, 0, 0, cv::INTER_LINEAR);
   cv::Mat out;
   cv::copyMakeBorder(resized, out, g.pad_y, input.height - size.height - g.pad_y, g.pad_x,
@@ -121,8 +122,9 @@ std::vector<Instance> decode_yolo_seg(const cv::Mat& output0, const cv::Mat& out
       instance.class_id = class_id;
       instance.class_name = coco_class_names()[static_cast<std::size_t>(class_id)];
       instance.score = scores[static_cast<std::size_t>(a)];
-      instance.box = cv::Rect2f(static_cast<float>((box.x - g.pad_x) / g.scale), static_cast<float>((box.y - g.pad_y) / g.scale),
-                                static_cast<float>(box.width / g.scale), static_cast<float>(box.height / g.scale));
+      instance.box =
+          cv::Rect2f(static_cast<float>((box.x - g.pad_x) / g.scale), static_cast<float>((box.y - g.pad_y) / g.scale),
+                     static_cast<float>(box.width / g.scale), static_cast<float>(box.height / g.scale));
       if (has_masks) {
         std::vector<float> coefficients(kMaskCoefficients);
         for (int c = 0; c < kMaskCoefficients; ++c) {
@@ -161,7 +163,8 @@ YoloSegMasker::YoloSegMasker(const DynamicOptions& options)
     net_.forward(outputs, names);
   } catch (const cv::Exception& e) {
     throw ConfigError("dynamic.model: " + file + ": a forward pass at " + size +
-                      " failed; expected a YOLO model for that input size (dynamic.input_width/height) (" + e.msg + ")");
+                      " failed; expected a YOLO model for that input size (dynamic.input_width/height) (" + e.msg +
+                      ")");
   }
   // The prototypes are the 4-D output; boxes, scores and coefficients the 3-D one.
   std::size_t boxes = 0;
@@ -169,10 +172,10 @@ YoloSegMasker::YoloSegMasker(const DynamicOptions& options)
   const cv::Mat& out0 = outputs[boxes];
   box_output_ = names[boxes];
   const int mask_rows = outputs.size() == 2 ? kMaskCoefficients : 0;
-  const std::string expected =
-      outputs.size() == 2 ? "output0 [1, 4 + 80 + 32, N] and output1 [1, 32, " + std::to_string(input_.height / kPrototypeStride) +
-                                ", " + std::to_string(input_.width / kPrototypeStride) + "]"
-                          : "one output [1, 4 + 80, N] (YOLO detect)";
+  const std::string expected = outputs.size() == 2 ? "output0 [1, 4 + 80 + 32, N] and output1 [1, 32, " +
+                                                         std::to_string(input_.height / kPrototypeStride) + ", " +
+                                                         std::to_string(input_.width / kPrototypeStride) + "]"
+                                                   : "one output [1, 4 + 80, N] (YOLO detect)";
   if (out0.dims != 3 || out0.size[0] != 1 || out0.size[1] <= kBoxRows + mask_rows) {
     throw ConfigError("dynamic.model: " + file + ": outputs do not have the YOLO layout; expected " + expected);
   }
@@ -192,13 +195,16 @@ YoloSegMasker::YoloSegMasker(const DynamicOptions& options)
   if (anchors_first) {
     throw ConfigError("dynamic.model: " + file + ": output '" + box_output_ + "' is " + shape0 +
                       ", anchors first (the YOLOX / YOLOv5 layout, which needs a grid decode Stillpoint does "
-                      "not have); expected " + expected);
+                      "not have); expected " +
+                      expected);
   }
   class_count_ = out0.size[1] - kBoxRows - mask_rows;
   if (class_count_ != static_cast<int>(kCocoClassCount)) {
     throw ConfigError("dynamic.model: " + file + ": output '" + box_output_ + "' " + shape0 + " means " +
-                      std::to_string(class_count_) + " classes; expected the 80 COCO classes that dynamic.classes "
-                      "names (" + expected + ")");
+                      std::to_string(class_count_) +
+                      " classes; expected the 80 COCO classes that dynamic.classes "
+                      "names (" +
+                      expected + ")");
   }
 }
 
@@ -234,7 +240,8 @@ Segmentation YoloSegMasker::segment(const cv::Mat& image_bgr) {
   const LetterboxGeometry g = letterbox_geometry(colour.size(), input_);
   const std::vector<cv::Mat> outputs = forward(colour, g);
   Segmentation result;
-  result.instances = decode_yolo_seg(outputs[0], has_masks() ? outputs[1] : cv::Mat(), g, colour.size(), input_, options_);
+  result.instances =
+      decode_yolo_seg(outputs[0], has_masks() ? outputs[1] : cv::Mat(), g, colour.size(), input_, options_);
   result.dynamic_mask = cv::Mat::zeros(colour.size(), CV_8UC1);
   for (const Instance& instance : result.instances) result.dynamic_mask |= instance.mask;
   result.milliseconds = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();

@@ -22,9 +22,7 @@ class ExclusionMask {
   bool empty() const { return pixels_.empty(); }
   const cv::Mat& pixels() const { return pixels_; }
   cv::Size size() const { return pixels_.size(); }
-  bool excluded(int x, int y) const {
-    return !pixels_.empty() && pixels_.at<unsigned char>(y, x) == kExcluded;
-  }
+  bool excluded(int x, int y) const { return !pixels_.empty() && pixels_.at<unsigned char>(y, x) == kExcluded; }
   // Fraction of excluded pixels.
   double excluded_fraction() const;
   // The mask grown by `radius` pixels (a Euclidean disc); radius 0 returns a copy.

@@ -32,8 +32,8 @@ Nearest nearest(const unsigned char* descriptor, const cv::Mat& train) {
 // Keeps, for every train index, only the match with the smallest distance.
 std::vector<Match> unique_train(std::vector<Match> matches) {
   std::sort(matches.begin(), matches.end(), [](const Match& a, const Match& b) {
-    return a.train < b.train || (a.train == b.train && (a.distance < b.distance ||
-                                                        (a.distance == b.distance && a.query < b.query)));
+    return a.train < b.train ||
+           (a.train == b.train && (a.distance < b.distance || (a.distance == b.distance && a.query < b.query)));
   });
   std::vector<Match> out;
   for (const Match& m : matches) {
@@ -76,8 +76,7 @@ std::vector<Match> filter_by_rotation(const std::vector<Match>& matches, const s
   }
   std::vector<int> order(static_cast<std::size_t>(bins));
   for (int b = 0; b < bins; ++b) order[b] = b;
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int a, int b) { return histogram[a].size() > histogram[b].size(); });
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return histogram[a].size() > histogram[b].size(); });
   std::vector<bool> kept(matches.size(), false);
   for (int k = 0; k < std::min(keep, bins); ++k) {
     for (std::size_t m : histogram[order[k]]) kept[m] = true;
@@ -89,8 +88,8 @@ std::vector<Match> filter_by_rotation(const std::vector<Match>& matches, const s
   return out;
 }
 
-KeypointGrid::KeypointGrid(const std::vector<Eigen::Vector2d>& points, const std::vector<int>& levels,
-                           cv::Size image, int cell_size)
+KeypointGrid::KeypointGrid(const std::vector<Eigen::Vector2d>& points, const std::vector<int>& levels, cv::Size image,
+                           int cell_size)
     : points_(points),
       levels_(levels),
       cell_size_(cell_size),
@@ -156,8 +155,7 @@ std::vector<Match> search_by_projection(const std::vector<ProjectedPoint>& point
   return unique_train(std::move(found));
 }
 
-int predict_level(double distance, double reference_distance, int reference_level, double scale_factor,
-                  int levels) {
+int predict_level(double distance, double reference_distance, int reference_level, double scale_factor, int levels) {
   // Seen from reference_distance at reference_level; closer means a coarser level.
   const double ratio = reference_distance * std::pow(scale_factor, reference_level) / distance;
   const int level = static_cast<int>(std::ceil(std::log(ratio) / std::log(scale_factor) - 1e-9));

@@ -11,8 +11,8 @@
 namespace sp {
 
 struct Match {
-  int query = -1;  // index in the first set (or the projected point)
-  int train = -1;  // index in the second set (the frame's keypoint)
+  int query = -1;    // index in the first set (or the projected point)
+  int train = -1;    // index in the second set (the frame's keypoint)
   int distance = 0;  // Hamming distance
 };
 
@@ -58,9 +58,9 @@ struct ProjectedPoint {
 };
 
 struct ProjectionSearchOptions {
-  double radius = 3.0;         // [px] search radius at level 0; grows with the predicted level's scale
+  double radius = 3.0;  // [px] search radius at level 0; grows with the predicted level's scale
   int max_distance = kLooseDistance;
-  double ratio = 0.8;          // best < ratio * second best (when both are on the same level)
+  double ratio = 0.8;  // best < ratio * second best (when both are on the same level)
 };
 
 // For each projected point, the best keypoint of the frame near its projection at levels

@@ -15,7 +15,7 @@ namespace sp {
 namespace {
 
 constexpr int kPad = OrbExtractor::kHalfPatch + 1;  // reflection padding around each level
-constexpr int kFastBorder = 3;                        // FAST needs 3 pixels around its centre
+constexpr int kFastBorder = 3;                      // FAST needs 3 pixels around its centre
 constexpr unsigned kPatternSeed = 0x5eed0b1e;
 constexpr double kPatternSigma = OrbExtractor::kPatchSize / 5.0;
 constexpr int kPatternPairs = 256;
@@ -143,7 +143,8 @@ float intensity_centroid_angle(const cv::Mat& image, cv::Point centre, const std
 }
 
 // Steered BRIEF with the pattern pre-rotated to whole degrees (steering error <= 0.5 deg).
-void steered_brief(const cv::Mat& blurred, cv::Point centre, const std::vector<cv::Point>& rotated, unsigned char* out) {
+void steered_brief(const cv::Mat& blurred, cv::Point centre, const std::vector<cv::Point>& rotated,
+                   unsigned char* out) {
   const unsigned char* origin = blurred.ptr<unsigned char>(centre.y) + centre.x;
   const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(blurred.step[0]);
   auto value = [&](const cv::Point& p) { return origin[p.y * step + p.x]; };
@@ -236,8 +237,8 @@ struct CellGrid {
 
 }  // namespace
 
-void OrbExtractor::detect_strong(const cv::Mat& padded, int level, const cv::Mat& mask,
-                                 std::vector<cv::KeyPoint>& out, std::size_t& masked_out) const {
+void OrbExtractor::detect_strong(const cv::Mat& padded, int level, const cv::Mat& mask, std::vector<cv::KeyPoint>& out,
+                                 std::size_t& masked_out) const {
   const cv::Size size(padded.cols - 2 * kPad, padded.rows - 2 * kPad);
   const float scale = static_cast<float>(scales_[static_cast<std::size_t>(level)]);
   // FAST leaves out the 3-pixel border it needs itself, so no corner comes from the padding.
@@ -269,7 +270,8 @@ void OrbExtractor::detect_weak(const cv::Mat& padded, int level, const cv::Mat& 
       }
       int end = cx;
       while (end < grid.columns && !has_strong[static_cast<std::size_t>(cy * grid.columns + end)]) ++end;
-      const int x0 = static_cast<int>(std::lround(cx * grid.width)), x1 = static_cast<int>(std::lround(end * grid.width));
+      const int x0 = static_cast<int>(std::lround(cx * grid.width)),
+                x1 = static_cast<int>(std::lround(end * grid.width));
       const int y0 = static_cast<int>(std::lround(cy * grid.height));
       const int y1 = static_cast<int>(std::lround((cy + 1) * grid.height));
       cx = end;
@@ -295,9 +297,9 @@ namespace {
 
 // One pyramid level while it is being processed.
 struct LevelWork {
-  cv::Mat image;    // the level, unpadded
-  cv::Mat padded;   // reflected by kPad on every side
-  cv::Mat blurred;  // the padded level blurred for descriptors
+  cv::Mat image;                      // the level, unpadded
+  cv::Mat padded;                     // reflected by kPad on every side
+  cv::Mat blurred;                    // the padded level blurred for descriptors
   std::vector<cv::KeyPoint> corners;  // strong corners, then (when needed) weak ones
   std::size_t strong_count = 0;
   std::size_t masked_out = 0;

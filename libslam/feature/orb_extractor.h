@@ -71,7 +71,7 @@ class OrbExtractor {
   std::vector<int> quotas_;
   std::vector<int> disc_extent_;  // half-width of the radius-15 disc at each row offset
   static constexpr int kAngleSteps = 360;
-  std::vector<cv::Point> pattern_;  // 512 points: pairs (2i, 2i+1)
+  std::vector<cv::Point> pattern_;                        // 512 points: pairs (2i, 2i+1)
   std::vector<std::vector<cv::Point>> rotated_patterns_;  // the pattern rotated by 0..359 degrees
 };
 

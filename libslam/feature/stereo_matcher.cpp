@@ -84,7 +84,8 @@ DepthMeasurements StereoMatcher::match(const FeatureSet& left, const FeatureSet&
     }
     std::vector<int> sad(static_cast<std::size_t>(2 * search + 3));
     for (int offset = -search - 1; offset <= search + 1; ++offset) {
-      sad[static_cast<std::size_t>(offset + search + 1)] = patch_sad(left_level, right_level, xl, xr0 + offset, y, half);
+      sad[static_cast<std::size_t>(offset + search + 1)] =
+          patch_sad(left_level, right_level, xl, xr0 + offset, y, half);
     }
     const auto minimum = std::min_element(sad.begin() + 1, sad.end() - 1);
     const std::size_t m = static_cast<std::size_t>(minimum - sad.begin());

@@ -16,11 +16,11 @@ namespace sp {
 
 struct StereoMatchOptions {
   int max_descriptor_distance = (kStrictDistance + kLooseDistance) / 2;
-  int patch_half = 5;          // SAD window 11x11
-  int search_px = 5;           // SAD search +-5 px at the keypoint's level
-  double row_band = 2.0;       // [px at level 0] times the level scale: rows a match may differ by
-  double min_depth = 0.1;      // [m]
-  double max_depth = 20.0;     // [m]
+  int patch_half = 5;           // SAD window 11x11
+  int search_px = 5;            // SAD search +-5 px at the keypoint's level
+  double row_band = 2.0;        // [px at level 0] times the level scale: rows a match may differ by
+  double min_depth = 0.1;       // [m]
+  double max_depth = 20.0;      // [m]
   double outlier_factor = 2.1;  // SAD above this times the median SAD is an outlier (1.5 x 1.4 median-to-sigma)
 };
 

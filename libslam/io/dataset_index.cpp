@@ -30,9 +30,7 @@ class ProblemSink {
   std::vector<std::string>& out_;
 };
 
-std::string relative_name(const fs::path& path, const fs::path& root) {
-  return path.lexically_relative(root).string();
-}
+std::string relative_name(const fs::path& path, const fs::path& root) { return path.lexically_relative(root).string(); }
 
 // Keeps the items whose stamps strictly increase; reports each one that breaks the order.
 template <class Item>
@@ -43,8 +41,8 @@ void keep_increasing(std::vector<Item>& items, ProblemSink& sink) {
     if (!kept.empty() && !(kept.back().stamp < item.stamp)) {
       const bool duplicate = kept.back().stamp == item.stamp;
       sink.report(item.origin + ": timestamp " + format_seconds(item.stamp) +
-                  (duplicate ? " is a duplicate of the one at " : " is earlier than the one at ") +
-                  kept.back().origin + " (timestamps must increase)");
+                  (duplicate ? " is a duplicate of the one at " : " is earlier than the one at ") + kept.back().origin +
+                  " (timestamps must increase)");
       continue;
     }
     kept.push_back(std::move(item));
@@ -86,8 +84,7 @@ std::vector<StampedFile> read_tum_list(const fs::path& file, const fs::path& roo
   for (const TextRow& row : read_text_table(file, ' ')) {
     const std::string origin = relative_name(file, root) + ":" + std::to_string(row.line);
     if (row.fields.size() != 2) {
-      sink.report(origin + ": expected 'timestamp filename', got " + std::to_string(row.fields.size()) +
-                  " fields");
+      sink.report(origin + ": expected 'timestamp filename', got " + std::to_string(row.fields.size()) + " fields");
       continue;
     }
     const auto stamp = parse_seconds(row.fields[0]);
@@ -174,11 +171,11 @@ DatasetIndex index_euroc(const fs::path& root, ProblemSink& sink) {
   const std::vector<StampedFile> left = read_camera("cam0");
   const std::vector<StampedFile> right = read_camera("cam1");
   for (const StampedFile& l : left) {
-    const auto match = std::find_if(right.begin(), right.end(),
-                                    [&](const StampedFile& r) { return r.stamp == l.stamp; });
+    const auto match =
+        std::find_if(right.begin(), right.end(), [&](const StampedFile& r) { return r.stamp == l.stamp; });
     if (match == right.end()) {
-      sink.report(l.origin + ": no cam1 (right) image with timestamp " + std::to_string(l.stamp.ns) +
-                  " ns in " + relative_name(mav0 / "cam1" / "data.csv", root));
+      sink.report(l.origin + ": no cam1 (right) image with timestamp " + std::to_string(l.stamp.ns) + " ns in " +
+                  relative_name(mav0 / "cam1" / "data.csv", root));
       continue;
     }
     index.frames.push_back({l.stamp, l.path, match->path, l.origin});
@@ -208,8 +205,8 @@ DatasetIndex index_kitti(const fs::path& root, ProblemSink& sink) {
       sink.report(origin + ": expected one time in seconds");
       continue;
     }
-    index.frames.push_back({Timestamp::from_seconds(seconds), root / "image_0" / name,
-                            root / "image_1" / name, origin});
+    index.frames.push_back(
+        {Timestamp::from_seconds(seconds), root / "image_0" / name, root / "image_1" / name, origin});
   }
   index.groundtruth_note = "KITTI keeps poses outside the sequence folder (poses/NN.txt)";
   return index;
@@ -234,8 +231,8 @@ DatasetIndex index_stillpoint(const fs::path& root, ProblemSink& sink) {
   if (!manifest.groundtruth.empty() && fs::is_regular_file(root / manifest.groundtruth)) {
     index.groundtruth = root / manifest.groundtruth;
   } else {
-    index.groundtruth_note = manifest.groundtruth.empty() ? "none listed in dataset.yaml"
-                                                          : "missing " + manifest.groundtruth;
+    index.groundtruth_note =
+        manifest.groundtruth.empty() ? "none listed in dataset.yaml" : "missing " + manifest.groundtruth;
   }
   return index;
 }
@@ -312,17 +309,26 @@ DatasetIndex index_dataset(const fs::path& root, const IndexOptions& options) {
   std::vector<std::string> problems;
   ProblemSink sink(options.on_bad_frame, problems);
   switch (layout) {
-    case DatasetLayout::Tum: index = index_tum(root, options, sink); break;
-    case DatasetLayout::Euroc: index = index_euroc(root, sink); break;
-    case DatasetLayout::Kitti: index = index_kitti(root, sink); break;
-    case DatasetLayout::Stillpoint: index = index_stillpoint(root, sink); break;
-    case DatasetLayout::Auto: break;
+    case DatasetLayout::Tum:
+      index = index_tum(root, options, sink);
+      break;
+    case DatasetLayout::Euroc:
+      index = index_euroc(root, sink);
+      break;
+    case DatasetLayout::Kitti:
+      index = index_kitti(root, sink);
+      break;
+    case DatasetLayout::Stillpoint:
+      index = index_stillpoint(root, sink);
+      break;
+    case DatasetLayout::Auto:
+      break;
   }
   index.root = root;
   validate_entries(index, sink);
   index.problems.insert(index.problems.begin(), problems.begin(), problems.end());
   if (index.frames.empty()) {
-    const std::string why = !problems.empty() ? " (first problem: " + problems.front() + ")"
+    const std::string why = !problems.empty()         ? " (first problem: " + problems.front() + ")"
                             : !index.unpaired.empty() ? " (" + describe_unpaired(index) + ")"
                                                       : "";
     throw DatasetError(root.string() + ": the " + index.layout + " dataset has no usable frames" + why);
@@ -340,7 +346,8 @@ std::string describe_unpaired(const DatasetIndex& index) {
   const std::size_t total = index.unpaired.size() + index.frames.size();
   return std::to_string(index.unpaired.size()) + " of " + std::to_string(total) +
          " colour frames have no depth image within dataset.association_max_dt and are left out, as TUM's "
-         "associate.py does (rgb stamps " + stamps + ")";
+         "associate.py does (rgb stamps " +
+         stamps + ")";
 }
 
 std::string describe_association_lists(const DatasetIndex& index) {

@@ -12,8 +12,7 @@ const EnumNames<DatasetLayout>& enum_names(DatasetLayout) {
 }
 
 const EnumNames<BadFramePolicy>& enum_names(BadFramePolicy) {
-  static const EnumNames<BadFramePolicy> names{{BadFramePolicy::Skip, "skip"},
-                                               {BadFramePolicy::Stop, "stop"}};
+  static const EnumNames<BadFramePolicy> names{{BadFramePolicy::Skip, "skip"}, {BadFramePolicy::Stop, "stop"}};
   return names;
 }
 

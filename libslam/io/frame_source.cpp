@@ -10,9 +10,7 @@
 namespace sp {
 
 namespace {
-std::string size_text(const cv::Size& size) {
-  return std::to_string(size.width) + "x" + std::to_string(size.height);
-}
+std::string size_text(const cv::Size& size) { return std::to_string(size.width) + "x" + std::to_string(size.height); }
 }  // namespace
 
 FrameSource::FrameSource(DatasetIndex index, cv::Size expected_size)
@@ -28,8 +26,7 @@ cv::Size FrameSource::resolution() const {
   return expected_size_;
 }
 
-cv::Mat FrameSource::read_image(const std::filesystem::path& path, const FrameEntry& entry,
-                                const char* role) const {
+cv::Mat FrameSource::read_image(const std::filesystem::path& path, const FrameEntry& entry, const char* role) const {
   cv::Mat image = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
   if (image.empty()) {
     throw DatasetError(path.string() + " (" + role + ", listed at " + entry.origin +
@@ -38,12 +35,11 @@ cv::Mat FrameSource::read_image(const std::filesystem::path& path, const FrameEn
   return image;
 }
 
-void FrameSource::check_size(const cv::Mat& image, const std::filesystem::path& path,
-                             const FrameEntry& entry) const {
+void FrameSource::check_size(const cv::Mat& image, const std::filesystem::path& path, const FrameEntry& entry) const {
   if (expected_size_.area() == 0) expected_size_ = image.size();
   if (image.size() != expected_size_) {
-    throw DatasetError(path.string() + " (listed at " + entry.origin + "): image is " +
-                       size_text(image.size()) + ", expected " + size_text(expected_size_));
+    throw DatasetError(path.string() + " (listed at " + entry.origin + "): image is " + size_text(image.size()) +
+                       ", expected " + size_text(expected_size_));
   }
 }
 
@@ -84,16 +80,15 @@ Frame FrameSource::load(std::size_t i) const {
   return frame;
 }
 
-FrameReader::FrameReader(const FrameSource& source, BadFramePolicy policy, std::size_t start,
-                         std::size_t max_frames)
+FrameReader::FrameReader(const FrameSource& source, BadFramePolicy policy, std::size_t start, std::size_t max_frames)
     : source_(source),
       policy_(policy),
       next_(std::min(start, source.size())),
       end_(max_frames >= source.size() - next_ ? source.size() : next_ + max_frames) {
   if (start >= source.size()) {
-    throw DatasetError("start frame " + std::to_string(start) + " is past the end of " +
-                       source.index().root.string() + ": it has " + std::to_string(source.size()) +
-                       " frames (0 to " + std::to_string(source.size() - 1) + ")");
+    throw DatasetError("start frame " + std::to_string(start) + " is past the end of " + source.index().root.string() +
+                       ": it has " + std::to_string(source.size()) + " frames (0 to " +
+                       std::to_string(source.size() - 1) + ")");
   }
 }
 

@@ -59,10 +59,10 @@ ordered_json keyframe_json(const KeyframeRecord& k) {
 }
 
 ordered_json summary_json(const RunRecordSummary& s) {
-  return {{"frames", s.frames},     {"tracked", s.tracked}, {"keyframes", s.keyframes},
-          {"points", s.points},     {"maps", s.maps},       {"main_map", s.main_map},
-          {"losses", s.losses},     {"skipped_frames", s.skipped_frames},
-          {"seconds", s.seconds}};
+  return {
+      {"frames", s.frames},  {"tracked", s.tracked},   {"keyframes", s.keyframes}, {"points", s.points},
+      {"maps", s.maps},      {"main_map", s.main_map}, {"losses", s.losses},       {"skipped_frames", s.skipped_frames},
+      {"seconds", s.seconds}};
 }
 
 // One line per frame and keyframe record, so the file reads (and diffs) line by line.

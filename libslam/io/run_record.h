@@ -23,8 +23,8 @@ namespace sp {
 struct FrameRecord {
   std::size_t index = 0;
   Timestamp stamp;
-  std::string state;     // tracking state (NOT_INITIALIZED, OK, RECENTLY_LOST, LOST)
-  std::size_t map = 0;   // the atlas map the frame was tracked in
+  std::string state;    // tracking state (NOT_INITIALIZED, OK, RECENTLY_LOST, LOST)
+  std::size_t map = 0;  // the atlas map the frame was tracked in
   std::size_t features = 0, with_depth = 0, matches = 0, inliers = 0;
   std::size_t masked_corners = 0;  // FAST corners the exclusion mask removed (all levels, before distribution)
   double masked_area = 0.0;        // share of the image excluded
@@ -58,7 +58,7 @@ struct RunRecord {
   std::string mode;         // sequential or threaded
   std::string config_text;  // the resolved configuration (YAML)
   bool complete = true;
-  std::string reason;       // why the run ended early (complete == false)
+  std::string reason;  // why the run ended early (complete == false)
   RunRecordSummary summary;
   std::vector<std::string> skipped;  // "file: reason" of each frame skipped under on_bad_frame: skip
   std::vector<FrameRecord> frames;

@@ -12,12 +12,12 @@ inline constexpr const char* kStillpointFormatName = "stillpoint-dataset";
 inline constexpr int kStillpointFormatVersion = 1;
 
 struct StillpointManifest {
-  std::string format;                   // must be "stillpoint-dataset"
+  std::string format;  // must be "stillpoint-dataset"
   int version = kStillpointFormatVersion;
   SensorType sensor = SensorType::Stereo;
-  std::string frames = "frames.txt";    // list of "timestamp primary secondary", relative paths
-  std::string groundtruth;              // TUM-format trajectory, relative; "" when none
-  std::string camera_config;            // a SLAM config for this camera, relative; "" when none
+  std::string frames = "frames.txt";  // list of "timestamp primary secondary", relative paths
+  std::string groundtruth;            // TUM-format trajectory, relative; "" when none
+  std::string camera_config;          // a SLAM config for this camera, relative; "" when none
 
   template <class V>
   void visit(V& v) {

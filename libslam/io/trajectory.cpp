@@ -35,8 +35,8 @@ void write_tum_trajectory(const std::filesystem::path& path, const std::vector<S
   for (const StampedPose& pose : poses) {
     const Eigen::Vector3d t = pose.T_wc.translation();
     const Eigen::Quaterniond q(pose.T_wc.linear());
-    std::snprintf(buffer, sizeof(buffer), " %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", t.x(), t.y(), t.z(),
-                  q.x(), q.y(), q.z(), q.w());
+    std::snprintf(buffer, sizeof(buffer), " %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", t.x(), t.y(), t.z(), q.x(), q.y(),
+                  q.z(), q.w());
     out << format_seconds(pose.stamp) << buffer;
   }
   write_file_atomically(path, out.str());

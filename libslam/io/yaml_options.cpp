@@ -7,8 +7,8 @@
 
 namespace sp {
 
-YamlOptionsReader::YamlOptionsReader(const YAML::Node& node, std::string prefix,
-                                     std::filesystem::path base_dir, Issues& issues)
+YamlOptionsReader::YamlOptionsReader(const YAML::Node& node, std::string prefix, std::filesystem::path base_dir,
+                                     Issues& issues)
     : node_(node), prefix_(std::move(prefix)), base_dir_(std::move(base_dir)), issues_(issues) {}
 
 int YamlOptionsReader::line_of(const YAML::Node& node) {
@@ -214,8 +214,7 @@ YAML::Node load_yaml_file(const std::filesystem::path& path) {
   try {
     return YAML::LoadFile(path.string());
   } catch (const YAML::Exception& e) {
-    throw ConfigError(path.string() + ":" + std::to_string(e.mark.line + 1) +
-                      ": not valid YAML: " + e.msg);
+    throw ConfigError(path.string() + ":" + std::to_string(e.mark.line + 1) + ": not valid YAML: " + e.msg);
   }
 }
 

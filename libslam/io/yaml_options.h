@@ -28,8 +28,7 @@ inline constexpr const char* kCommandLineTag = "!stillpoint-command-line";
 
 class YamlOptionsReader {
  public:
-  YamlOptionsReader(const YAML::Node& node, std::string prefix, std::filesystem::path base_dir,
-                    Issues& issues);
+  YamlOptionsReader(const YAML::Node& node, std::string prefix, std::filesystem::path base_dir, Issues& issues);
 
   template <class T>
   void operator()(const char* key, T& value, const Spec& spec) {
@@ -37,8 +36,7 @@ class YamlOptionsReader {
     const YAML::Node child = lookup(key);
     if (!child) {
       if (spec.is_required()) {
-        issues_.add_message(key_path(prefix_, key), std::string("missing (") + spec.doc() + ")",
-                            line_of(node_));
+        issues_.add_message(key_path(prefix_, key), std::string("missing (") + spec.doc() + ")", line_of(node_));
       }
       return;
     }
@@ -61,8 +59,7 @@ class YamlOptionsReader {
       return;
     }
     if (!child.IsMap()) {
-      issues_.add(key_path(prefix_, key), scalar_text(child), "a mapping of keys (a section)",
-                  line_of(child));
+      issues_.add(key_path(prefix_, key), scalar_text(child), "a mapping of keys (a section)", line_of(child));
       return;
     }
     read_section(child, key, sub);
@@ -167,9 +164,7 @@ class YamlOptionsWriter {
     out_ << pad() << key << ": " << value << comment(doc) << "\n";
   }
   std::string pad() const { return std::string(static_cast<std::size_t>(indent_), ' '); }
-  static std::string comment(const char* doc) {
-    return doc && *doc ? std::string("  # ") + doc : std::string();
-  }
+  static std::string comment(const char* doc) { return doc && *doc ? std::string("  # ") + doc : std::string(); }
 
   int indent_;
   std::ostringstream out_;

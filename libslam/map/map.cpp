@@ -1,6 +1,5 @@
 #include "map/map.h"
 
-
 #include <algorithm>
 
 #include "core/error.h"
@@ -185,7 +184,8 @@ void Map::update_point_statistics(Id point_id, const std::vector<double>& scales
       best = i;
     }
   }
-  p->descriptor = cv::Mat(1, OrbExtractor::kDescriptorBytes, CV_8UC1, const_cast<unsigned char*>(descriptors[best])).clone();
+  p->descriptor =
+      cv::Mat(1, OrbExtractor::kDescriptorBytes, CV_8UC1, const_cast<unsigned char*>(descriptors[best])).clone();
 }
 
 std::vector<Id> Map::best_covisible(Id id, std::size_t count) const {

@@ -31,12 +31,12 @@ inline constexpr Id kNoId = -1;
 struct MapPoint {
   Id id = kNoId;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // X_w [m]
-  cv::Mat descriptor;                                   // 1 x 32 bytes, the most central of its views
-  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();    // mean viewing direction (unit)
-  double min_distance = 0.0, max_distance = 0.0;        // scale-invariance range [m]
-  int reference_level = 0;                              // level in the keyframe that created it
-  double reference_distance = 1.0;                      // its distance from that keyframe
-  std::map<Id, int> observations;                       // keyframe id -> keypoint index
+  cv::Mat descriptor;                                  // 1 x 32 bytes, the most central of its views
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();   // mean viewing direction (unit)
+  double min_distance = 0.0, max_distance = 0.0;       // scale-invariance range [m]
+  int reference_level = 0;                             // level in the keyframe that created it
+  double reference_distance = 1.0;                     // its distance from that keyframe
+  std::map<Id, int> observations;                      // keyframe id -> keypoint index
   Id first_keyframe = kNoId;
   int visible = 1;  // frames in whose view the point was
   int found = 1;    // frames in which it was matched
@@ -50,9 +50,9 @@ struct KeyFrame {
   SE3 T_cw = SE3::Identity();
   FeatureSet features;
   DepthMeasurements depth;
-  std::vector<Id> points;      // per keypoint: the map point it observes, or kNoId
+  std::vector<Id> points;       // per keypoint: the map point it observes, or kNoId
   std::map<Id, int> covisible;  // keyframe id -> shared map points (only >= the edge threshold)
-  Id parent = kNoId;           // spanning tree
+  Id parent = kNoId;            // spanning tree
   // Per keypoint: 1 when a segmentation of this keyframe's own frame, arriving after the keyframe
   // was made (async masking), put it on a dynamic object. Such keypoints never observe a point.
   std::vector<unsigned char> dynamic;

@@ -16,8 +16,8 @@
 namespace sp {
 
 namespace {
-constexpr Id kSurvivedAfter = 3;   // a recent point that lived this many keyframes is no longer recent
-constexpr Id kJudgeAfter = 2;      // ... and is judged by its observations after this many
+constexpr Id kSurvivedAfter = 3;           // a recent point that lived this many keyframes is no longer recent
+constexpr Id kJudgeAfter = 2;              // ... and is judged by its observations after this many
 constexpr double kScaleConsistency = 1.5;  // distance ratio vs level-scale ratio tolerance (x scale factor)
 constexpr double kFuseRadiusPx = 3.0;      // fusion search radius at level 0 (x the level scale)
 }  // namespace
@@ -107,14 +107,16 @@ std::size_t LocalMapper::triangulate(Id keyframe, Map& map) {
       pairs.emplace_back(rows_a[static_cast<std::size_t>(m.query)], rows_b[static_cast<std::size_t>(m.train)]);
     }
     for (const auto& [i, j] : pairs) {
-      if (current->points[static_cast<std::size_t>(i)] != kNoId || other->points[static_cast<std::size_t>(j)] != kNoId) continue;
+      if (current->points[static_cast<std::size_t>(i)] != kNoId || other->points[static_cast<std::size_t>(j)] != kNoId)
+        continue;
       const auto X = sp::triangulate(current->T_cw, other->T_cw, normalised(*current, i), normalised(*other, j));
       if (!X) continue;
       if (parallax_cosine(current->T_cw, other->T_cw, *X) > options_.max_parallax_cosine) continue;
       if (!reprojects(*current, i, *X) || !reprojects(*other, j, *X)) continue;
       const double d1 = (*X - current->centre()).norm(), d2 = (*X - other->centre()).norm();
-      const double level_ratio = scales_[static_cast<std::size_t>(current->features.keypoints[static_cast<std::size_t>(i)].octave)] /
-                                 scales_[static_cast<std::size_t>(other->features.keypoints[static_cast<std::size_t>(j)].octave)];
+      const double level_ratio =
+          scales_[static_cast<std::size_t>(current->features.keypoints[static_cast<std::size_t>(i)].octave)] /
+          scales_[static_cast<std::size_t>(other->features.keypoints[static_cast<std::size_t>(j)].octave)];
       const double distance_ratio = d2 / d1;
       if (distance_ratio * kScaleConsistency * scale_factor < level_ratio ||
           distance_ratio > level_ratio * kScaleConsistency * scale_factor) {
@@ -173,7 +175,8 @@ std::size_t LocalMapper::fuse(Id keyframe, Map& map) {
     return fused;
   };
   std::size_t fused = 0;
-  const std::vector<Id> neighbours = map.best_covisible(keyframe, static_cast<std::size_t>(options_.triangulation_neighbours));
+  const std::vector<Id> neighbours =
+      map.best_covisible(keyframe, static_cast<std::size_t>(options_.triangulation_neighbours));
   for (Id neighbour : neighbours) {
     const KeyFrame* k = map.keyframe(keyframe);
     if (!k) break;
@@ -205,7 +208,8 @@ std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>
     std::shared_lock lock(map.mutex());
     if (!map.keyframe(keyframe)) return 0;
     local_ids.push_back(keyframe);
-    for (Id other : map.best_covisible(keyframe, static_cast<std::size_t>(options_.ba_window - 1))) local_ids.push_back(other);
+    for (Id other : map.best_covisible(keyframe, static_cast<std::size_t>(options_.ba_window - 1)))
+      local_ids.push_back(other);
     std::sort(local_ids.begin(), local_ids.end());
     std::set<Id> point_set;
     for (Id id : local_ids) {
@@ -217,7 +221,8 @@ std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>
     std::set<Id> fixed_set;
     for (Id p : point_ids) {
       for (const auto& observation : map.point(p)->observations) {
-        if (!std::binary_search(local_ids.begin(), local_ids.end(), observation.first)) fixed_set.insert(observation.first);
+        if (!std::binary_search(local_ids.begin(), local_ids.end(), observation.first))
+          fixed_set.insert(observation.first);
       }
     }
     fixed_ids.assign(fixed_set.begin(), fixed_set.end());
@@ -240,7 +245,9 @@ std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>
         if (!k) continue;
         Measurement m;
         m.uv = k->features.undistorted[static_cast<std::size_t>(keypoint)];
-        m.right_u = k->depth.has(static_cast<std::size_t>(keypoint)) ? k->depth.right_u[static_cast<std::size_t>(keypoint)] : -1.0;
+        m.right_u = k->depth.has(static_cast<std::size_t>(keypoint))
+                        ? k->depth.right_u[static_cast<std::size_t>(keypoint)]
+                        : -1.0;
         m.sigma = scales_[static_cast<std::size_t>(k->features.keypoints[static_cast<std::size_t>(keypoint)].octave)];
         observations.push_back({pose_index[kf], n, m});
         observation_keys.emplace_back(point_ids[n], kf);

@@ -7,14 +7,14 @@
 namespace sp {
 
 struct MappingOptions {
-  double min_found_ratio = 0.25;     // recent points found in at most this share of the frames that saw them go
-  int min_observations = 3;          // recent points seen by fewer keyframes (2 keyframes after birth) go
-  int triangulation_neighbours = 10;  // covisible keyframes searched for new points
-  double triangulation_ratio = 0.6;  // descriptor ratio test for triangulation matches
+  double min_found_ratio = 0.25;        // recent points found in at most this share of the frames that saw them go
+  int min_observations = 3;             // recent points seen by fewer keyframes (2 keyframes after birth) go
+  int triangulation_neighbours = 10;    // covisible keyframes searched for new points
+  double triangulation_ratio = 0.6;     // descriptor ratio test for triangulation matches
   double max_parallax_cosine = 0.9998;  // rays closer than ~1.1 deg do not triangulate
-  int ba_window = 10;                // keyframes optimised by local BA (the newest covisible ones)
-  double redundant_fraction = 0.9;   // keyframe culling: share of redundant points
-  int redundant_observers = 3;       // ... seen by at least this many other keyframes
+  int ba_window = 10;                   // keyframes optimised by local BA (the newest covisible ones)
+  double redundant_fraction = 0.9;      // keyframe culling: share of redundant points
+  int redundant_observers = 3;          // ... seen by at least this many other keyframes
 
   template <class V>
   void visit(V& v) {

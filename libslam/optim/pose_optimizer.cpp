@@ -38,9 +38,9 @@ PoseResult optimize_pose(const SE3& initial_T_cw, const std::vector<PoseObservat
       const Measurement& m = observations[i].measurement;
       const double threshold = m.stereo() ? options.chi2_stereo : options.chi2_mono;
       ceres::LossFunction* loss = robust ? new ceres::HuberLoss(std::sqrt(threshold)) : nullptr;
-      ceres::CostFunction* cost = m.stereo()
-                                      ? static_cast<ceres::CostFunction*>(new StereoPoseResidual(model, m, observations[i].point_w))
-                                      : new MonoPoseResidual(model, m, observations[i].point_w);
+      ceres::CostFunction* cost =
+          m.stereo() ? static_cast<ceres::CostFunction*>(new StereoPoseResidual(model, m, observations[i].point_w))
+                     : new MonoPoseResidual(model, m, observations[i].point_w);
       problem.AddResidualBlock(cost, loss, pose.data());
       ++used;
     }

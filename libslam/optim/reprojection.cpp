@@ -38,8 +38,7 @@ bool evaluate(const ProjectionModel& model, const Measurement& measurement, cons
 
 }  // namespace
 
-void project(const ProjectionModel& model, const Eigen::Vector3d& p, int rows, double* prediction,
-             double* jacobian_p) {
+void project(const ProjectionModel& model, const Eigen::Vector3d& p, int rows, double* prediction, double* jacobian_p) {
   const double inverse_z = 1.0 / p.z();
   const double u = model.fx * p.x() * inverse_z + model.cx;
   prediction[0] = u;
@@ -62,8 +61,7 @@ bool ReprojectionResidual<kRows>::Evaluate(double const* const* parameters, doub
 }
 
 template <int kRows>
-bool PoseOnlyResidual<kRows>::Evaluate(double const* const* parameters, double* residuals,
-                                       double** jacobians) const {
+bool PoseOnlyResidual<kRows>::Evaluate(double const* const* parameters, double* residuals, double** jacobians) const {
   return evaluate<kRows>(model_, measurement_, parameters[0], point_, residuals, jacobians ? jacobians[0] : nullptr,
                          nullptr);
 }

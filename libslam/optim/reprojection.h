@@ -35,8 +35,7 @@ struct Measurement {
 
 // Predicted measurement and Jacobians of a camera-frame point p (for tests and the optimisers).
 // rows = 2 (mono) or 3 (stereo); jacobian_p: rows x 3, row-major.
-void project(const ProjectionModel& model, const Eigen::Vector3d& p, int rows, double* prediction,
-             double* jacobian_p);
+void project(const ProjectionModel& model, const Eigen::Vector3d& p, int rows, double* prediction, double* jacobian_p);
 
 template <int kRows>
 class ReprojectionResidual final : public ceres::SizedCostFunction<kRows, kPoseAmbient, 3> {

@@ -2,16 +2,46 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <sstream>
 
 #include "camera/stereo_rig.h"
+#include "core/error.h"
 #include "core/strings.h"
 #include "dynamic/yolo_masker.h"
-#include "core/error.h"
 #include "io/frame_source.h"
 
 namespace sp {
+
+namespace {
+
+constexpr double kFrameRateTolerance = 0.2;  // a dataset whose frame rate is 20 % off camera.fps is named
+
+// The median frame rate of the index [Hz], 0 with fewer than two frames.
+double median_frame_rate(const DatasetIndex& index) {
+  std::vector<std::int64_t> steps;
+  for (std::size_t i = 1; i < index.frames.size(); ++i)
+    steps.push_back(index.frames[i].stamp.ns - index.frames[i - 1].stamp.ns);
+  if (steps.empty()) return 0.0;
+  std::nth_element(steps.begin(), steps.begin() + static_cast<long>(steps.size() / 2), steps.end());
+  const std::int64_t median = steps[steps.size() / 2];
+  return median > 0 ? 1e9 / static_cast<double>(median) : 0.0;
+}
+
+}  // namespace
+
+std::string describe_frame_rate(const DatasetIndex& index, double fps) {
+  const double measured = median_frame_rate(index);
+  if (measured <= 0.0 || std::abs(measured - fps) <= kFrameRateTolerance * fps) return "";
+  char text[256];
+  std::snprintf(text, sizeof(text),
+                "the frames come at %.1f Hz (median interval) but camera.fps is %.1f Hz: a strided or "
+                "dropped-frame dataset, or the wrong config? (--realtime paces by the timestamps)",
+                measured, fps);
+  return text;
+}
 
 DatasetIndex open_dataset(const SlamConfig& config, const std::filesystem::path& root,
                           const std::filesystem::path& association_file) {
@@ -22,11 +52,14 @@ DatasetIndex open_dataset(const SlamConfig& config, const std::filesystem::path&
   index_options.association_file = association_file;
   DatasetIndex index = index_dataset(root, index_options);
   if (index.sensor != config.camera.type) {
-    throw ConfigError("camera.type is '" + enum_to_string(config.camera.type) + "' but " + root.string() +
-                      " is a " + enum_to_string(index.sensor) + " dataset (" + index.layout + " layout)");
+    throw ConfigError("camera.type is '" + enum_to_string(config.camera.type) + "' but " + root.string() + " is a " +
+                      enum_to_string(index.sensor) + " dataset (" + index.layout + " layout)");
   }
   if (const std::string note = describe_unpaired(index); !note.empty()) spdlog::info("{}: {}", root.string(), note);
   if (const std::string note = describe_association_lists(index); !note.empty()) spdlog::info("{}", note);
+  if (const std::string note = describe_frame_rate(index, config.camera.fps); !note.empty()) {
+    spdlog::warn("{}: {}", root.string(), note);
+  }
   return index;
 }
 
@@ -65,8 +98,7 @@ std::string format_summary(const DatasetSummary& s) {
   std::snprintf(duration, sizeof(duration), "%.2f", s.duration_seconds);
   out << "dataset:      " << s.root.string() << "\n"
       << "layout:       " << s.layout << "\n"
-      << "sensor:       " << (s.sensor == SensorType::Rgbd ? "rgbd (colour + depth)" : "stereo (left + right)")
-      << "\n"
+      << "sensor:       " << (s.sensor == SensorType::Rgbd ? "rgbd (colour + depth)" : "stereo (left + right)") << "\n"
       << "frames:       " << s.frames << (s.sensor == SensorType::Stereo ? " stereo pairs" : "")
       << (s.unpaired ? " (" + std::to_string(s.unpaired) + " colour frames without depth left out)" : "") << "\n"
       << "duration:     " << duration << " s\n"
@@ -77,10 +109,8 @@ std::string format_summary(const DatasetSummary& s) {
     out << "stereo:       " << (s.rectifies ? "raw pair, rectified at start-up: " : "rectified pair: ") << stereo
         << "\n";
   }
-  out
-      << "checked:      " << s.frames_checked << " frames decoded, " << s.frames_bad << " bad\n"
-      << "ground truth: " << (s.has_groundtruth ? "yes (" + s.groundtruth + ")" : "no (" + s.groundtruth + ")")
-      << "\n";
+  out << "checked:      " << s.frames_checked << " frames decoded, " << s.frames_bad << " bad\n"
+      << "ground truth: " << (s.has_groundtruth ? "yes (" + s.groundtruth + ")" : "no (" + s.groundtruth + ")") << "\n";
   if (!s.problems.empty()) {
     out << "problems (" << s.problems.size() << ", skipped):\n";
     for (const std::string& problem : s.problems) out << "  " << problem << "\n";

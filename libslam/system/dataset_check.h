@@ -21,7 +21,7 @@ struct DatasetSummary {
   int width = 0;
   int height = 0;
   bool has_groundtruth = false;
-  std::string groundtruth;  // path, or why there is none
+  std::string groundtruth;            // path, or why there is none
   std::vector<std::string> problems;  // index and frame problems (skip policy)
   // Stereo: the geometry every frame is brought into (after rectification of raw pairs).
   bool rectifies = false;
@@ -39,6 +39,10 @@ struct DatasetCheckOptions {
 // place where a run and a dry run open a dataset. Throws DatasetError / ConfigError.
 DatasetIndex open_dataset(const SlamConfig& config, const std::filesystem::path& root,
                           const std::filesystem::path& association_file);
+
+// One line when the dataset's median frame rate differs from camera.fps by more than 20 % (the
+// config's nominal rate is then not what the run sees), empty otherwise.
+std::string describe_frame_rate(const DatasetIndex& index, double fps);
 
 // Throws DatasetError / ConfigError (stop policy: on the first bad frame) with a clear message,
 // including a camera type that does not match the dataset's sensor.

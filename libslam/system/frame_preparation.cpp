@@ -23,9 +23,9 @@ StereoMatchOptions stereo_options(const CameraOptions& camera) {
 
 }  // namespace
 
-FramePreparation::FramePreparation(const SlamConfig& config, const RunGeometry& geometry,
-                                   const OrbExtractor& extractor, const FrameSource& source, DynamicMasker* masker,
-                                   const PoseHistory& poses, std::filesystem::path mask_folder)
+FramePreparation::FramePreparation(const SlamConfig& config, const RunGeometry& geometry, const OrbExtractor& extractor,
+                                   const FrameSource& source, DynamicMasker* masker, const PoseHistory& poses,
+                                   std::filesystem::path mask_folder)
     : geometry_(geometry),
       extractor_(extractor),
       source_(source),

@@ -14,9 +14,9 @@ namespace sp {
 struct RunGeometry {
   PinholeCamera camera;
   ProjectionModel model;
-  double baseline = 0.0;          // stereo baseline, or RGB-D's virtual baseline [m]
-  std::optional<StereoRig> rig;   // stereo only
-  double close_depth = 0.0;       // [m]
+  double baseline = 0.0;         // stereo baseline, or RGB-D's virtual baseline [m]
+  std::optional<StereoRig> rig;  // stereo only
+  double close_depth = 0.0;      // [m]
 };
 
 RunGeometry make_run_geometry(const SlamConfig& config);

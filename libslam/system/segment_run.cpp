@@ -58,9 +58,11 @@ void write_mask(const std::filesystem::path& file, const FrameMask& mask, cv::Si
 
 // A float32 array as a NumPy .npy file (format 1.0).
 void write_npy(const std::filesystem::path& file, const cv::Mat& array) {
-  if (array.depth() != CV_32F || !array.isContinuous()) throw Error(file.string() + ": expected a continuous float32 array");
+  if (array.depth() != CV_32F || !array.isContinuous())
+    throw Error(file.string() + ": expected a continuous float32 array");
   std::string shape;
-  for (int d = 0; d < array.dims; ++d) shape += std::to_string(array.size[d]) + (array.dims == 1 || d + 1 < array.dims ? ", " : "");
+  for (int d = 0; d < array.dims; ++d)
+    shape += std::to_string(array.size[d]) + (array.dims == 1 || d + 1 < array.dims ? ", " : "");
   std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + shape + "), }";
   constexpr std::size_t kAlign = 64, kPreamble = 10;  // magic (6) + version (2) + header length (2)
   header.append(kAlign - (kPreamble + header.size() + 1) % kAlign, ' ');
@@ -71,13 +73,14 @@ void write_npy(const std::filesystem::path& file, const cv::Mat& array) {
   out.put(static_cast<char>(length & 0xff));
   out.put(static_cast<char>(length >> 8));
   out << header;
-  out.write(reinterpret_cast<const char*>(array.ptr<float>()), static_cast<std::streamsize>(array.total() * sizeof(float)));
+  out.write(reinterpret_cast<const char*>(array.ptr<float>()),
+            static_cast<std::streamsize>(array.total() * sizeof(float)));
   if (!out) throw Error(file.string() + ": cannot write");
 }
 
 // Single images: each on its own (sync, no propagation), `repeat` times for timing.
 std::vector<SegmentedFrame> segment_images(const DynamicOptions& dynamic, const SegmentRunOptions& options,
-                                       const std::filesystem::path& masks, std::vector<double>& times) {
+                                           const std::filesystem::path& masks, std::vector<double>& times) {
   std::unique_ptr<MaskSourceBase> source = make_mask_source(dynamic);
   std::vector<SegmentedFrame> entries;
   for (std::size_t i = 0; i < options.images.size(); ++i) {
@@ -111,8 +114,9 @@ std::vector<SegmentedFrame> segment_images(const DynamicOptions& dynamic, const 
 
 // A dataset, the way a --sequential SLAM run sees it.
 std::vector<SegmentedFrame> segment_dataset(const SlamConfig& config, const SegmentRunOptions& options,
-                                        const std::filesystem::path& masks, std::vector<double>& times) {
-  const FrameSource source(open_dataset(config, options.dataset, {}), cv::Size(config.camera.width, config.camera.height));
+                                            const std::filesystem::path& masks, std::vector<double>& times) {
+  const FrameSource source(open_dataset(config, options.dataset, {}),
+                           cv::Size(config.camera.width, config.camera.height));
   std::optional<StereoRig> rig;
   if (config.camera.type == SensorType::Stereo) rig.emplace(config.camera);
   DynamicMasker masker(config.dynamic, false);
@@ -121,7 +125,8 @@ std::vector<SegmentedFrame> segment_dataset(const SlamConfig& config, const Segm
   while (auto frame = reader.next()) {
     const cv::Mat image = rig ? rig->rectify_left(frame->image) : frame->image;
     const std::filesystem::path& path = source.index().frames[frame->index].primary;
-    SegmentedFrame entry{frame->index, path.string(), masker.mask_for({frame->index, path, image, {}}, grey_image(image)), {}};
+    SegmentedFrame entry{
+        frame->index, path.string(), masker.mask_for({frame->index, path, image, {}}, grey_image(image)), {}};
     if (entry.mask.fresh) times.push_back(entry.mask.segment_ms);
     write_mask(masks / (path.stem().string() + ".png"), entry.mask, image.size());
     entries.push_back(std::move(entry));
@@ -139,7 +144,8 @@ SegmentRunSummary run_segmentation(const SlamConfig& config, const SegmentRunOpt
   }
   if (std::filesystem::exists(options.out) && !std::filesystem::is_empty(options.out) &&
       !std::filesystem::exists(options.out / "segmentation.json")) {
-    throw Error("--out " + options.out.string() + " exists and is not an earlier stillpoint-segment output; "
+    throw Error("--out " + options.out.string() +
+                " exists and is not an earlier stillpoint-segment output; "
                 "give a new folder");
   }
   std::filesystem::path partial = options.out;

@@ -20,7 +20,7 @@ struct SegmentRunOptions {
   std::vector<std::filesystem::path> images;  // single images (each segmented on its own); else the dataset
   std::filesystem::path dataset;
   std::size_t max_frames = SIZE_MAX;
-  int repeat = 1;  // segment each single image this many times (the median time is reported)
+  int repeat = 1;             // segment each single image this many times (the median time is reported)
   bool dump_outputs = false;  // single images, YOLO source: the raw network outputs as <stem>.<output>.npy
 };
 

@@ -2,11 +2,11 @@
 
 #include <spdlog/spdlog.h>
 
+#include <unistd.h>
 #include <chrono>
 #include <fstream>
 #include <shared_mutex>
 #include <thread>
-#include <unistd.h>
 
 #include "core/error.h"
 #include "io/run_record.h"
@@ -170,9 +170,8 @@ RunRecord SlamPipeline::record(const RunSummary& summary) const {
   record.config_text = options_.config_text;
   record.complete = summary.complete;
   record.reason = summary.reason;
-  record.summary = {summary.frames, summary.tracked, summary.keyframes,      summary.points,
-                    summary.maps,   0,               summary.losses,         summary.skipped_frames,
-                    summary.seconds};
+  record.summary = {summary.frames, summary.tracked,        summary.keyframes, summary.points, summary.maps, 0,
+                    summary.losses, summary.skipped_frames, summary.seconds};
   record.skipped = reader_.skipped();
   record.frames = records_;
   record.keyframes = mapping_.records();
@@ -197,12 +196,14 @@ RunSummary SlamPipeline::run() {
     }
     runners.frames->stop();
   }
-  const RunSummary summary = summarise();
+  RunSummary summary = summarise();
   if (!records_.empty()) {
     RunRecord run_record = record(summary);
     try {
       write_run_outputs(options_.out, atlas_, tracking_.placements(), mapping_.retired(atlas_.size()), run_record);
-      if (error) spdlog::warn("outputs of the {} frames before the error are in {}, marked complete: false", records_.size(), options_.out.string());
+      if (error)
+        spdlog::warn("outputs of the {} frames before the error are in {}, marked complete: false", records_.size(),
+                     options_.out.string());
     } catch (...) {
       if (!error) throw;
       spdlog::error("the outputs of the failed run could not be written: {}", error_message(std::current_exception()));

@@ -38,8 +38,8 @@ struct TrackedFrame {
 
 class TrackingStage {
  public:
-  TrackingStage(const SlamConfig& config, const RunGeometry& geometry, const std::vector<double>& scales,
-                Atlas& atlas, PoseHistory& poses, DynamicMasker* masker);
+  TrackingStage(const SlamConfig& config, const RunGeometry& geometry, const std::vector<double>& scales, Atlas& atlas,
+                PoseHistory& poses, DynamicMasker* masker);
   // mapping_queue: keyframes waiting for local mapping (the keyframe policy takes it into account).
   TrackedFrame process(PreparedFrame frame, std::size_t mapping_queue);
 

@@ -12,20 +12,24 @@ namespace sp {
 
 namespace {
 
-constexpr double kMinViewingCosine = 0.5;   // a point seen at more than 60 deg off its normal is skipped
-constexpr double kDistanceMargin = 0.8;     // scale-invariance range widened by 20 % each way
-constexpr double kReferenceRatio = 0.7;     // descriptor ratio test against the reference keyframe
-constexpr double kWiderRadius = 2.0;        // second motion-model try with a wider window
+constexpr double kMinViewingCosine = 0.5;  // a point seen at more than 60 deg off its normal is skipped
+constexpr double kDistanceMargin = 0.8;    // scale-invariance range widened by 20 % each way
+constexpr double kReferenceRatio = 0.7;    // descriptor ratio test against the reference keyframe
+constexpr double kWiderRadius = 2.0;       // second motion-model try with a wider window
 constexpr std::size_t kMinTrackedForKeyframe = 15;
 
 }  // namespace
 
 const char* to_string(TrackingState state) {
   switch (state) {
-    case TrackingState::NotInitialized: return "NOT_INITIALIZED";
-    case TrackingState::Ok: return "OK";
-    case TrackingState::RecentlyLost: return "RECENTLY_LOST";
-    case TrackingState::Lost: return "LOST";
+    case TrackingState::NotInitialized:
+      return "NOT_INITIALIZED";
+    case TrackingState::Ok:
+      return "OK";
+    case TrackingState::RecentlyLost:
+      return "RECENTLY_LOST";
+    case TrackingState::Lost:
+      return "LOST";
   }
   return "?";
 }
@@ -36,9 +40,8 @@ Tracker::Tracker(const TrackingOptions& options, const ProjectionModel& model, c
   if (scales_.empty()) throw Error("tracking needs the pyramid scales");
 }
 
-std::size_t Tracker::match_by_projection(const TrackingFrame& frame, const std::vector<Id>& candidates,
-                                         const Map& map, const SE3& T_cw, double radius,
-                                         std::vector<Id>& matched) const {
+std::size_t Tracker::match_by_projection(const TrackingFrame& frame, const std::vector<Id>& candidates, const Map& map,
+                                         const SE3& T_cw, double radius, std::vector<Id>& matched) const {
   std::vector<bool> taken(matched.size(), false);
   std::vector<Id> already;
   for (std::size_t i = 0; i < matched.size(); ++i) {
@@ -84,6 +87,7 @@ std::size_t Tracker::match_reference(const TrackingFrame& frame, const Map& map,
   if (rows.empty()) return 0;
   const cv::Mat descriptors = descriptor_rows(reference->features.descriptors, rows);
   std::vector<cv::KeyPoint> keypoints;
+  keypoints.reserve(rows.size());
   for (int row : rows) keypoints.push_back(reference->features.keypoints[static_cast<std::size_t>(row)]);
   std::vector<Match> matches = match_ratio(frame.features.descriptors, descriptors, kReferenceRatio);
   matches = filter_by_rotation(matches, frame.features.keypoints, keypoints);
@@ -131,7 +135,8 @@ std::vector<Id> Tracker::local_points(const Map& map, const std::vector<Id>& mat
   std::set<Id> keyframes;
   for (const auto& [keyframe, count] : votes) {
     keyframes.insert(keyframe);
-    for (Id other : map.best_covisible(keyframe, static_cast<std::size_t>(options_.local_keyframes))) keyframes.insert(other);
+    for (Id other : map.best_covisible(keyframe, static_cast<std::size_t>(options_.local_keyframes)))
+      keyframes.insert(other);
   }
   std::set<Id> points;
   for (Id keyframe : keyframes) {
@@ -197,8 +202,9 @@ Id Tracker::make_keyframe(TrackingFrame& frame, Map& map, const SE3& T_cw, const
   for (std::size_t i = 0; i < k->points.size(); ++i) {
     if (k->points[i] == kNoId && k->depth.has(i)) candidates.push_back(i);
   }
-  std::sort(candidates.begin(), candidates.end(),
-            [&](std::size_t a, std::size_t b) { return k->depth.depth[a] < k->depth.depth[b] || (k->depth.depth[a] == k->depth.depth[b] && a < b); });
+  std::sort(candidates.begin(), candidates.end(), [&](std::size_t a, std::size_t b) {
+    return k->depth.depth[a] < k->depth.depth[b] || (k->depth.depth[a] == k->depth.depth[b] && a < b);
+  });
   const double close = close_depth_;
   const SE3 T_wc = T_cw.inverse();
   std::size_t created = 0;
@@ -284,7 +290,8 @@ TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
     if (inliers >= static_cast<std::size_t>(options_.min_motion_matches)) {
       local = local_points(map, matched);
       match_by_projection(frame, local, map, T_cw, options_.local_map_radius_px, matched);
-      result.matches = static_cast<std::size_t>(std::count_if(matched.begin(), matched.end(), [](Id id) { return id != kNoId; }));
+      result.matches =
+          static_cast<std::size_t>(std::count_if(matched.begin(), matched.end(), [](Id id) { return id != kNoId; }));
       inliers = optimize(frame, map, T_cw, matched);
     }
   }
@@ -304,8 +311,8 @@ TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
       if (MapPoint* p = id == kNoId ? nullptr : map.point(id)) ++p->found;
     }
     if (need_keyframe(frame, map, matched)) {
-      result.new_keyframe = make_keyframe(frame, map, T_cw, matched,
-                                          static_cast<std::size_t>(options_.keyframe_new_points_min));
+      result.new_keyframe =
+          make_keyframe(frame, map, T_cw, matched, static_cast<std::size_t>(options_.keyframe_new_points_min));
     }
   }
   state_ = TrackingState::Ok;

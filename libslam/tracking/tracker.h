@@ -43,8 +43,8 @@ struct TrackResult {
 class Tracker {
  public:
   // close_depth [m]: features nearer than this get map points when a keyframe is made.
-  Tracker(const TrackingOptions& options, const ProjectionModel& model, const PinholeCamera& camera,
-          double close_depth, std::vector<double> scales);
+  Tracker(const TrackingOptions& options, const ProjectionModel& model, const PinholeCamera& camera, double close_depth,
+          std::vector<double> scales);
 
   // Tracks one frame against the atlas's active map (locks it as needed).
   TrackResult track(TrackingFrame frame, Atlas& atlas);

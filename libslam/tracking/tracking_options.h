@@ -24,7 +24,7 @@ struct TrackingOptions {
   double keyframe_tracked_ratio = 0.75;
   int keyframe_close_tracked = 100;
   int keyframe_close_untracked = 70;
-  int keyframe_max_frames = 10;  // measured: 30 lost the simulated route's first sharp turn
+  int keyframe_max_frames = 10;       // measured: 30 lost the simulated route's first sharp turn
   int keyframe_new_points_min = 100;  // close points created with each keyframe (at least)
   int keyframe_max_queued = 3;        // threaded mode: no new keyframe while this many wait for mapping
 
@@ -38,12 +38,15 @@ struct TrackingOptions {
     v("min_inliers", min_inliers, Spec("inliers to keep tracking").range(3, 10000));
     v("lost_after_frames", lost_after_frames, Spec("frames recently lost before a new map").range(1, 100000));
     v("local_keyframes", local_keyframes, Spec("covisible keyframes per matched keyframe").range(1, 100));
-    v("keyframe_tracked_ratio", keyframe_tracked_ratio, Spec("tracked share of the reference keyframe").range(0.0, 1.0));
+    v("keyframe_tracked_ratio", keyframe_tracked_ratio,
+      Spec("tracked share of the reference keyframe").range(0.0, 1.0));
     v("keyframe_close_tracked", keyframe_close_tracked, Spec("close points tracked below which").range(0, 10000));
-    v("keyframe_close_untracked", keyframe_close_untracked, Spec("untracked close features above which").range(0, 10000));
+    v("keyframe_close_untracked", keyframe_close_untracked,
+      Spec("untracked close features above which").range(0, 10000));
     v("keyframe_max_frames", keyframe_max_frames, Spec("frames between keyframes at most").range(1, 10000));
     v("keyframe_new_points_min", keyframe_new_points_min, Spec("close points created per keyframe").range(0, 10000));
-    v("keyframe_max_queued", keyframe_max_queued, Spec("keyframes waiting for mapping that block new ones").range(1, 100));
+    v("keyframe_max_queued", keyframe_max_queued,
+      Spec("keyframes waiting for mapping that block new ones").range(1, 100));
   }
   void check(Issues&, const std::string&) const {}
 };

@@ -55,7 +55,9 @@ sp::OrbOptions orb_options() {
   return options;
 }
 
-cv::Ptr<cv::ORB> opencv_orb() { return cv::ORB::create(kFeatures, kScale, kLevels, 31, 0, 2, cv::ORB::HARRIS_SCORE, 31, 20); }
+cv::Ptr<cv::ORB> opencv_orb() {
+  return cv::ORB::create(kFeatures, kScale, kLevels, 31, 0, 2, cv::ORB::HARRIS_SCORE, 31, 20);
+}
 
 double spread(const std::vector<cv::KeyPoint>& keypoints, cv::Size size) {
   std::vector<bool> used(kSpreadColumns * kSpreadRows, false);
@@ -89,7 +91,8 @@ double repeatability(const std::vector<cv::KeyPoint>& a, const std::vector<cv::K
 }
 
 cv::Mat warp_matrix(cv::Size size) {
-  const cv::Mat A = cv::getRotationMatrix2D(cv::Point2f(size.width / 2.0f, size.height / 2.0f), kWarpDegrees, kWarpScale);
+  const cv::Mat A =
+      cv::getRotationMatrix2D(cv::Point2f(size.width / 2.0f, size.height / 2.0f), kWarpDegrees, kWarpScale);
   cv::Mat H = cv::Mat::eye(3, 3, CV_64F);
   A.copyTo(H(cv::Rect(0, 0, 3, 2)));
   return H;
@@ -167,12 +170,25 @@ const EurocPair& euroc_pair() {
     camera.width = 752;
     camera.height = 480;
     camera.left = {458.654, 457.296, 367.215, 248.375, -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05, 0.0};
-    camera.right = sp::PinholeOptions{457.587, 456.134, 379.999, 255.238, -0.28368365, 0.07451284, -0.00010473,
-                                      -3.55590700e-05, 0.0};
+    camera.right = sp::PinholeOptions{457.587,    456.134,     379.999,         255.238, -0.28368365,
+                                      0.07451284, -0.00010473, -3.55590700e-05, 0.0};
     camera.rectified = false;
-    camera.right_from_left = {0.999997256478, 0.002312067192, 0.000376008102, -0.110073808127,
-                              -0.002317135723, 0.999898048507, 0.014089835847, 0.000399121547,
-                              -0.000343393121, -0.014090668453, 0.999900662638, -0.000853702503, 0, 0, 0, 1};
+    camera.right_from_left = {0.999997256478,
+                              0.002312067192,
+                              0.000376008102,
+                              -0.110073808127,
+                              -0.002317135723,
+                              0.999898048507,
+                              0.014089835847,
+                              0.000399121547,
+                              -0.000343393121,
+                              -0.014090668453,
+                              0.999900662638,
+                              -0.000853702503,
+                              0,
+                              0,
+                              0,
+                              1};
     EurocPair out{{}, {}, sp::StereoRig(camera)};
     out.rig.rectify(cv::imread((mav0 / "cam0" / "data" / name).string(), cv::IMREAD_GRAYSCALE),
                     cv::imread((mav0 / "cam1" / "data" / name).string(), cv::IMREAD_GRAYSCALE), out.left, out.right);

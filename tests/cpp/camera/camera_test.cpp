@@ -52,8 +52,7 @@ TEST(Pinhole, ProjectUnprojectRoundTrip) {
     ++checked;
     const Eigen::Vector3d back = camera.unproject(camera.project(scaled), scaled.z());
     EXPECT_LT((back - scaled).norm(), 1e-9 * scaled.z()) << scaled.transpose();
-    const Eigen::Vector3d ideal =
-        camera.unproject_undistorted(camera.project_undistorted(scaled), scaled.z());
+    const Eigen::Vector3d ideal = camera.unproject_undistorted(camera.project_undistorted(scaled), scaled.z());
     EXPECT_LT((ideal - scaled).norm(), 1e-12);
   }
   EXPECT_GT(checked, 100);
@@ -125,10 +124,22 @@ CameraOptions raw_euroc_pair() {
   right.p2 = -3.55590700e-05;
   camera.right = right;
   camera.rectified = false;
-  camera.right_from_left = {0.999997256478, 0.002312067192, 0.000376008102, -0.110073808127,
-                            -0.002317135723, 0.999898048507, 0.014089835847, 0.000399121547,
-                            -0.000343393121, -0.014090668453, 0.999900662638, -0.000853702503,
-                            0, 0, 0, 1};
+  camera.right_from_left = {0.999997256478,
+                            0.002312067192,
+                            0.000376008102,
+                            -0.110073808127,
+                            -0.002317135723,
+                            0.999898048507,
+                            0.014089835847,
+                            0.000399121547,
+                            -0.000343393121,
+                            -0.014090668453,
+                            0.999900662638,
+                            -0.000853702503,
+                            0,
+                            0,
+                            0,
+                            1};
   return camera;
 }
 

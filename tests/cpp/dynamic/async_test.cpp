@@ -166,7 +166,8 @@ double recall(const cv::Mat& truth, const cv::Mat& mask) {
 }
 
 // Carries frame 0's mask to frame `frames` and returns (IoU, recall) with the true mask there.
-std::pair<double, double> carried(MaskPropagation mode, int frames, int camera, int walk, PropagationOptions options = {}) {
+std::pair<double, double> carried(MaskPropagation mode, int frames, int camera, int walk,
+                                  PropagationOptions options = {}) {
   MaskPropagator propagator(mode, options);
   const auto [grey0, mask0] = scene(0, camera, walk);
   Segmentation s;

@@ -46,10 +46,10 @@ DynamicOptions options_for(std::vector<std::string> classes) {
 }
 
 TEST(YoloDecode, KnownBoxesScoresAndMasksWithNmsAndClassFilter) {
-  const Outputs out = synthetic({{16, 16, 32, 32, 0, 0.9f, 0},     // a person, top-left
-                                 {17, 16, 32, 30, 0, 0.7f, 0},     // its duplicate: suppressed
-                                 {48, 48, 32, 32, 56, 0.8f, 1},    // a chair, bottom-right
-                                 {40, 20, 10, 10, 0, 0.3f, 0}});   // below the confidence
+  const Outputs out = synthetic({{16, 16, 32, 32, 0, 0.9f, 0},    // a person, top-left
+                                 {17, 16, 32, 30, 0, 0.7f, 0},    // its duplicate: suppressed
+                                 {48, 48, 32, 32, 56, 0.8f, 1},   // a chair, bottom-right
+                                 {40, 20, 10, 10, 0, 0.3f, 0}});  // below the confidence
   const LetterboxGeometry identity{1.0, 0, 0};
   const std::vector<Instance> people =
       decode_yolo_seg(out.output0, out.output1, identity, cv::Size(64, 64), cv::Size(64, 64), options_for({"person"}));
@@ -104,7 +104,8 @@ TEST(YoloMasker, RejectsFilesThatAreNotYoloSegModels) {
 
 TEST(YoloMasker, FindsThePeopleInARealBonnFrame) {
   const std::filesystem::path frames = testing::shared_dir() / "datasets" / "bonn_crowd_busy100" / "rgb";
-  if (!std::filesystem::is_regular_file(model("yolo11n-seg-480x640-dq.onnx")) || !std::filesystem::is_directory(frames)) {
+  if (!std::filesystem::is_regular_file(model("yolo11n-seg-480x640-dq.onnx")) ||
+      !std::filesystem::is_directory(frames)) {
     GTEST_SKIP() << "the shared YOLO11n-seg model or the Bonn frames are not found";
   }
   DynamicOptions options;

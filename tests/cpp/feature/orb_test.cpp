@@ -38,7 +38,8 @@ TEST(OrbExtractor, FindsKnownCornersWithinOnePixel) {
     for (int col = 0; col < 6; ++col) {
       const cv::Point top_left(50 + col * 95 + row * 3, 50 + row * 100 + col * 2);
       cv::rectangle(image, top_left, top_left + cv::Point(kSide, kSide), cv::Scalar(220), cv::FILLED);
-      for (const cv::Point offset : {cv::Point(0, 0), cv::Point(kSide, 0), cv::Point(0, kSide), cv::Point(kSide, kSide)}) {
+      for (const cv::Point offset :
+           {cv::Point(0, 0), cv::Point(kSide, 0), cv::Point(0, kSide), cv::Point(kSide, kSide)}) {
         corners.emplace_back(top_left + offset);
       }
     }
@@ -94,7 +95,8 @@ TEST(OrbExtractor, DescriptorsSurviveInPlaneRotation) {
                         static_cast<float>(R.at<double>(1, 0) * p.x + R.at<double>(1, 1) * p.y + R.at<double>(1, 2)));
     for (std::size_t j = 0; j < b.size(); ++j) {
       if (b.keypoints[j].octave == 0 && cv::norm(b.keypoints[j].pt - q) < 1.5) {
-        same.push_back(descriptor_distance(a.descriptors.ptr(static_cast<int>(i)), b.descriptors.ptr(static_cast<int>(j))));
+        same.push_back(
+            descriptor_distance(a.descriptors.ptr(static_cast<int>(i)), b.descriptors.ptr(static_cast<int>(j))));
         unrelated.push_back(descriptor_distance(a.descriptors.ptr(static_cast<int>(i)),
                                                 b.descriptors.ptr(static_cast<int>((j + 97) % b.size()))));
         break;
@@ -104,7 +106,7 @@ TEST(OrbExtractor, DescriptorsSurviveInPlaneRotation) {
   ASSERT_GT(same.size(), 40u);
   std::nth_element(same.begin(), same.begin() + same.size() / 2, same.end());
   std::nth_element(unrelated.begin(), unrelated.begin() + unrelated.size() / 2, unrelated.end());
-  EXPECT_LT(same[same.size() / 2], 30);  // measured 15 of 256 bits
+  EXPECT_LT(same[same.size() / 2], 30);            // measured 15 of 256 bits
   EXPECT_GT(unrelated[unrelated.size() / 2], 80);  // measured 96
 }
 
@@ -171,7 +173,8 @@ TEST(OrbExtractor, WeakTextureFallsBackToTheLowerThreshold) {
   // Contrast 12 grey levels: FAST at 20 finds nothing, at 7 it does.
   cv::Mat image(kHeight, kWidth, CV_8UC1, cv::Scalar(100));
   for (int y = 20; y < kHeight - 40; y += 40) {
-    for (int x = 20; x < kWidth - 40; x += 40) cv::rectangle(image, cv::Rect(x, y, 18, 18), cv::Scalar(112), cv::FILLED);
+    for (int x = 20; x < kWidth - 40; x += 40)
+      cv::rectangle(image, cv::Rect(x, y, 18, 18), cv::Scalar(112), cv::FILLED);
   }
   OrbOptions strict;
   strict.min_fast = strict.ini_fast = 20;
@@ -186,7 +189,8 @@ TEST(OrbExtractor, UndistortedCoordinatesAndBadInput) {
   const FeatureSet features = OrbExtractor(options, distorted).extract(image);
   ASSERT_EQ(features.undistorted.size(), features.size());
   for (std::size_t i = 0; i < features.size(); i += 50) {
-    const Eigen::Vector2d expected = distorted.undistort_point({features.keypoints[i].pt.x, features.keypoints[i].pt.y});
+    const Eigen::Vector2d expected =
+        distorted.undistort_point({features.keypoints[i].pt.x, features.keypoints[i].pt.y});
     EXPECT_LT((features.undistorted[i] - expected).norm(), 1e-9);
   }
   const OrbExtractor orb = extractor();

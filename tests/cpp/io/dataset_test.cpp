@@ -40,10 +40,9 @@ TEST(Dataset, ReadsEachLayout) {
     std::size_t frames;
     bool groundtruth;
   };
-  for (const Case& c : {Case{"tum", "tum", SensorType::Rgbd, 5, true},
-                        Case{"euroc", "euroc", SensorType::Stereo, 4, false},
-                        Case{"kitti", "kitti", SensorType::Stereo, 3, false},
-                        Case{"own", "stillpoint", SensorType::Stereo, 6, true}}) {
+  for (const Case& c :
+       {Case{"tum", "tum", SensorType::Rgbd, 5, true}, Case{"euroc", "euroc", SensorType::Stereo, 4, false},
+        Case{"kitti", "kitti", SensorType::Stereo, 3, false}, Case{"own", "stillpoint", SensorType::Stereo, 6, true}}) {
     const DatasetIndex index = index_dataset(dir / c.name, IndexOptions{});
     EXPECT_EQ(index.layout, c.layout);
     EXPECT_EQ(index.sensor, c.sensor) << c.name;
@@ -164,8 +163,8 @@ TEST(Dataset, UnsortedAndDuplicateTimestampsAreReported) {
 
   TempDir other;
   write_stillpoint_fixture(other.path(), 4);
-  replace_line(other / "frames.txt", 4, stamp_text(0, -1.0) + " left/" + stamp_text(2) + ".png right/" +
-                                            stamp_text(2) + ".png");
+  replace_line(other / "frames.txt", 4,
+               stamp_text(0, -1.0) + " left/" + stamp_text(2) + ".png right/" + stamp_text(2) + ".png");
   const std::string earlier = error_of([&] { index_dataset(other.path(), IndexOptions{}); });
   EXPECT_NE(earlier.find("frames.txt:4: timestamp"), std::string::npos) << earlier;
   EXPECT_NE(earlier.find("is earlier than"), std::string::npos) << earlier;
@@ -220,8 +219,7 @@ TEST(Dataset, UnknownFolderEmptyListAndBadManifest) {
             std::string::npos);
   dir.write("rgb.txt", "# nothing\n");
   dir.write("depth.txt", "# nothing\n");
-  EXPECT_NE(error_of([&] { index_dataset(dir.path(), IndexOptions{}); }).find("no usable frames"),
-            std::string::npos);
+  EXPECT_NE(error_of([&] { index_dataset(dir.path(), IndexOptions{}); }).find("no usable frames"), std::string::npos);
   TempDir own;
   write_stillpoint_fixture(own.path(), 2);
   own.write("dataset.yaml", "format: something-else\nsensor: sterio\n");

@@ -77,8 +77,7 @@ TEST(YamlOptionsReader, CollectsAllProblemsAtOnce) {
     EXPECT_NE(message.find("line 2: camera.type = 'rgdb': expected one of: rgbd, stereo"), std::string::npos)
         << message;
     EXPECT_NE(message.find("line 4: camera.height = 'abc': expected an integer"), std::string::npos) << message;
-    EXPECT_NE(message.find("line 9: camera.depth_factr: unknown key (did you mean 'depth_factor'?)"),
-              std::string::npos)
+    EXPECT_NE(message.find("line 9: camera.depth_factr: unknown key (did you mean 'depth_factor'?)"), std::string::npos)
         << message;
   }
 }

@@ -164,7 +164,8 @@ TEST(LocalMapper, TriangulatesFeaturesBothKeyframesSeeAtTheirTruePosition) {
   for (const auto& [id, p] : scene.map.points()) {
     const auto seen = p.observations.find(scene.k1);
     if (seen == p.observations.end()) continue;
-    const Eigen::Vector3d truth = scene.world.points[static_cast<std::size_t>(scene.seen1[static_cast<std::size_t>(seen->second)])];
+    const Eigen::Vector3d truth =
+        scene.world.points[static_cast<std::size_t>(scene.seen1[static_cast<std::size_t>(seen->second)])];
     EXPECT_LT((p.position - truth).norm(), 1e-3) << "point " << id;
     ++checked;
   }

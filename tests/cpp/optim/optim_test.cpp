@@ -109,7 +109,8 @@ Scene noisy_scene(double noise_px, double outlier_fraction, bool stereo) {
     double predicted[3];
     project(kModel, p_c, 3, predicted, nullptr);
     const bool outlier = uniform(rng) < outlier_fraction;
-    Measurement m{{predicted[0] + noise(rng), predicted[1] + noise(rng)}, stereo ? predicted[2] + noise(rng) : -1.0, 1.0};
+    Measurement m{
+        {predicted[0] + noise(rng), predicted[1] + noise(rng)}, stereo ? predicted[2] + noise(rng) : -1.0, 1.0};
     if (outlier) {
       m.uv = {pixel(rng), pixel(rng) * 0.75};
       if (stereo) m.right_u = m.uv.x() - 20.0;
@@ -122,8 +123,8 @@ Scene noisy_scene(double noise_px, double outlier_fraction, bool stereo) {
 
 void expect_recovers_pose(bool stereo) {
   const Scene scene = noisy_scene(1.0, 0.2, stereo);
-  const SE3 start = se3_exp((Eigen::Matrix<double, 6, 1>() << 0.05, -0.03, 0.04, 0.1, -0.08, 0.12).finished()) *
-                    scene.truth;
+  const SE3 start =
+      se3_exp((Eigen::Matrix<double, 6, 1>() << 0.05, -0.03, 0.04, 0.1, -0.08, 0.12).finished()) * scene.truth;
   const PoseResult result = optimize_pose(start, scene.observations, kModel);
   const SE3 error = result.T_cw * scene.truth.inverse();
   EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * 180.0 / M_PI, 0.1);
@@ -140,7 +141,8 @@ TEST(PoseOptimizer, RejectsAnEmptyProblem) { EXPECT_THROW(optimize_pose(SE3::Ide
 
 TEST(Triangulation, RecoversPointsWithinNoise) {
   const SE3 T1 = SE3::Identity();
-  const SE3 T2 = se3_from_translation_quaternion({-0.3, 0.02, 0.05}, Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY())));
+  const SE3 T2 = se3_from_translation_quaternion({-0.3, 0.02, 0.05},
+                                                 Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY())));
   std::mt19937 rng(9);
   std::uniform_real_distribution<double> xy(-1.0, 1.0), z(2.0, 5.0);
   std::normal_distribution<double> noise(0.0, 0.5 / kModel.fx);  // half a pixel
@@ -153,8 +155,8 @@ TEST(Triangulation, RecoversPointsWithinNoise) {
     const auto exact = triangulate(T1, T2, x1, x2);
     ASSERT_TRUE(exact.has_value());
     worst_exact = std::max(worst_exact, (*exact - X).norm());
-    const auto noisy = triangulate(T1, T2, x1 + Eigen::Vector2d(noise(rng), noise(rng)),
-                                   x2 + Eigen::Vector2d(noise(rng), noise(rng)));
+    const auto noisy =
+        triangulate(T1, T2, x1 + Eigen::Vector2d(noise(rng), noise(rng)), x2 + Eigen::Vector2d(noise(rng), noise(rng)));
     ASSERT_TRUE(noisy.has_value());
     total_noisy += (*noisy - X).norm() / X.z();
   }
@@ -188,7 +190,8 @@ TEST(BundleAdjustment, PerturbedScenePullsBackToTheTruth) {
       project(kModel, truth[k] * X, 3, predicted, nullptr);
       const bool stereo = i % 2 == 0;
       Measurement m{{predicted[0] + pixel_noise(rng), predicted[1] + pixel_noise(rng)},
-                    stereo ? predicted[2] + pixel_noise(rng) : -1.0, 1.0};
+                    stereo ? predicted[2] + pixel_noise(rng) : -1.0,
+                    1.0};
       if (i % 37 == 0 && k == 3) m.uv += Eigen::Vector2d(40.0, -30.0);  // a few gross outliers
       observations.push_back({k, static_cast<std::size_t>(i), m});
     }
@@ -196,7 +199,9 @@ TEST(BundleAdjustment, PerturbedScenePullsBackToTheTruth) {
   std::vector<BaPose> poses;
   for (std::size_t k = 0; k < truth.size(); ++k) {
     const SE3 noisy = se3_exp((Eigen::Matrix<double, 6, 1>() << pose_noise(rng), pose_noise(rng), pose_noise(rng),
-                               pose_noise(rng), pose_noise(rng), pose_noise(rng)).finished()) * truth[k];
+                               pose_noise(rng), pose_noise(rng), pose_noise(rng))
+                                  .finished()) *
+                      truth[k];
     poses.push_back({k < 2 ? truth[k] : noisy, k < 2});  // two fixed keyframes anchor the gauge
   }
   const BaResult result = bundle_adjust(poses, points_start, observations, kModel);

@@ -61,7 +61,8 @@ struct SyntheticWorld {
       rows.push_back(static_cast<int>(i));
     }
     f.features.descriptors = cv::Mat(static_cast<int>(rows.size()), OrbExtractor::kDescriptorBytes, CV_8UC1);
-    for (std::size_t r = 0; r < rows.size(); ++r) descriptors.row(rows[r]).copyTo(f.features.descriptors.row(static_cast<int>(r)));
+    for (std::size_t r = 0; r < rows.size(); ++r)
+      descriptors.row(rows[r]).copyTo(f.features.descriptors.row(static_cast<int>(r)));
     if (visible) *visible = rows;
     return f;
   }

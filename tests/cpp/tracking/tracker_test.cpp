@@ -8,13 +8,13 @@
 namespace sp {
 namespace {
 
-using testing::SyntheticWorld;
 using testing::camera_pose;
 using testing::rotation_error_deg;
+using testing::SyntheticWorld;
 using testing::translation_error;
 
 const std::vector<double> kScales{1.0, 1.2, 1.44, 1.728};
-constexpr double kCloseDepth = 10.0;      // every synthetic point is close (RGB-D: the sensor range)
+constexpr double kCloseDepth = 10.0;         // every synthetic point is close (RGB-D: the sensor range)
 constexpr double kPositionTolerance = 1e-3;  // [m] exact projections: sub-millimetre poses
 constexpr double kRotationTolerance = 0.05;  // [deg]
 
@@ -53,7 +53,8 @@ TEST(Tracker, FallsBackToTheReferenceKeyframeWhenTheMotionModelIsWrong) {
   Tracker tracker = make_tracker();
   Atlas atlas;
   std::size_t i = 0;
-  for (; i < 6; ++i) ASSERT_EQ(tracker.track(world.frame(i, camera_pose({0.03 * i, 0, 0}, 0.0)), atlas).state, TrackingState::Ok);
+  for (; i < 6; ++i)
+    ASSERT_EQ(tracker.track(world.frame(i, camera_pose({0.03 * i, 0, 0}, 0.0)), atlas).state, TrackingState::Ok);
   // The camera stops and turns 6 degrees the other way: the prediction is ~0.03 m and ~55 px off.
   const SE3 turned = camera_pose({0.03 * 5, 0, 0}, -0.105);
   const TrackResult result = tracker.track(world.frame(i, turned), atlas);
@@ -96,7 +97,8 @@ TEST(Tracker, MakesAKeyframeWhenTheViewMovesOnToNewPoints) {
   Tracker tracker = make_tracker(options);
   Atlas atlas;
   ASSERT_NE(tracker.track(world.frame(0, SE3::Identity()), atlas).new_keyframe, kNoId);
-  for (std::size_t i = 1; i < 10; ++i) EXPECT_EQ(tracker.track(world.frame(i, SE3::Identity()), atlas).new_keyframe, kNoId);
+  for (std::size_t i = 1; i < 10; ++i)
+    EXPECT_EQ(tracker.track(world.frame(i, SE3::Identity()), atlas).new_keyframe, kNoId);
   std::size_t frame_of_keyframe = 0;
   for (std::size_t i = 10; i < 200 && frame_of_keyframe == 0; ++i) {
     const TrackResult result = tracker.track(world.frame(i, camera_pose({0.05 * (i - 9), 0, 0}, 0.0)), atlas);
