@@ -198,72 +198,82 @@ std::size_t LocalMapper::fuse(Id keyframe, Map& map) {
   return fused;
 }
 
-std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>* stop) {
+namespace {
+
+// Local BA as plain data: the keyframes optimised (first in `poses`), those held fixed, the points
+// and their observations, with the (point, keyframe) of each observation for the write-back.
+struct LocalBaProblem {
   std::vector<Id> local_ids, fixed_ids, point_ids;
   std::vector<BaPose> poses;
   std::vector<Eigen::Vector3d> points;
   std::vector<BaObservation> observations;
   std::vector<std::pair<Id, Id>> observation_keys;  // (point, keyframe)
-  {
-    std::shared_lock lock(map.mutex());
-    if (!map.keyframe(keyframe)) return 0;
-    local_ids.push_back(keyframe);
-    for (Id other : map.best_covisible(keyframe, static_cast<std::size_t>(options_.ba_window - 1)))
-      local_ids.push_back(other);
-    std::sort(local_ids.begin(), local_ids.end());
-    std::set<Id> point_set;
-    for (Id id : local_ids) {
-      for (Id p : map.keyframe(id)->points) {
-        if (p != kNoId && map.point(p)) point_set.insert(p);
-      }
+};
+
+// Under the map's shared lock: the keyframe and its best covisible ones (ba_window), their points,
+// and every other keyframe that sees those points, held fixed.
+LocalBaProblem collect_local_ba(Id keyframe, const Map& map, int window, const std::vector<double>& scales) {
+  LocalBaProblem problem;
+  problem.local_ids.push_back(keyframe);
+  for (Id other : map.best_covisible(keyframe, static_cast<std::size_t>(window - 1)))
+    problem.local_ids.push_back(other);
+  std::sort(problem.local_ids.begin(), problem.local_ids.end());
+  std::set<Id> point_set;
+  for (Id id : problem.local_ids) {
+    for (Id p : map.keyframe(id)->points) {
+      if (p != kNoId && map.point(p)) point_set.insert(p);
     }
-    point_ids.assign(point_set.begin(), point_set.end());
-    std::set<Id> fixed_set;
-    for (Id p : point_ids) {
-      for (const auto& observation : map.point(p)->observations) {
-        if (!std::binary_search(local_ids.begin(), local_ids.end(), observation.first))
-          fixed_set.insert(observation.first);
-      }
-    }
-    fixed_ids.assign(fixed_set.begin(), fixed_set.end());
-    const Id first = map.keyframes().begin()->first;
-    std::map<Id, std::size_t> pose_index;
-    for (Id id : local_ids) {
-      pose_index[id] = poses.size();
-      poses.push_back({map.keyframe(id)->T_cw, id == first});
-    }
-    for (Id id : fixed_ids) {
-      pose_index[id] = poses.size();
-      poses.push_back({map.keyframe(id)->T_cw, true});
-    }
-    if (fixed_ids.empty() && !poses.front().fixed) poses.front().fixed = true;  // anchor the gauge
-    for (std::size_t n = 0; n < point_ids.size(); ++n) {
-      const MapPoint* p = map.point(point_ids[n]);
-      points.push_back(p->position);
-      for (const auto& [kf, keypoint] : p->observations) {
-        const KeyFrame* k = map.keyframe(kf);
-        if (!k) continue;
-        Measurement m;
-        m.uv = k->features.undistorted[static_cast<std::size_t>(keypoint)];
-        m.right_u = k->depth.has(static_cast<std::size_t>(keypoint))
-                        ? k->depth.right_u[static_cast<std::size_t>(keypoint)]
-                        : -1.0;
-        m.sigma = scales_[static_cast<std::size_t>(k->features.keypoints[static_cast<std::size_t>(keypoint)].octave)];
-        observations.push_back({pose_index[kf], n, m});
-        observation_keys.emplace_back(point_ids[n], kf);
+  }
+  problem.point_ids.assign(point_set.begin(), point_set.end());
+  std::set<Id> fixed_set;
+  for (Id p : problem.point_ids) {
+    for (const auto& observation : map.point(p)->observations) {
+      if (!std::binary_search(problem.local_ids.begin(), problem.local_ids.end(), observation.first)) {
+        fixed_set.insert(observation.first);
       }
     }
   }
-  if (observations.empty()) return 0;
-  const BaResult result = bundle_adjust(poses, points, observations, model_, BaOptions{}, stop);
-  std::unique_lock lock(map.mutex());
-  for (std::size_t i = 0; i < local_ids.size(); ++i) {
-    if (KeyFrame* k = map.keyframe(local_ids[i]); k && !poses[i].fixed) k->T_cw = result.poses[i];
+  problem.fixed_ids.assign(fixed_set.begin(), fixed_set.end());
+  const Id first = map.keyframes().begin()->first;
+  std::map<Id, std::size_t> pose_index;
+  for (Id id : problem.local_ids) {
+    pose_index[id] = problem.poses.size();
+    problem.poses.push_back({map.keyframe(id)->T_cw, id == first});
+  }
+  for (Id id : problem.fixed_ids) {
+    pose_index[id] = problem.poses.size();
+    problem.poses.push_back({map.keyframe(id)->T_cw, true});
+  }
+  if (problem.fixed_ids.empty() && !problem.poses.front().fixed) problem.poses.front().fixed = true;  // the gauge
+  for (std::size_t n = 0; n < problem.point_ids.size(); ++n) {
+    const MapPoint* p = map.point(problem.point_ids[n]);
+    problem.points.push_back(p->position);
+    for (const auto& [kf, keypoint] : p->observations) {
+      const KeyFrame* k = map.keyframe(kf);
+      if (!k) continue;
+      const auto i = static_cast<std::size_t>(keypoint);
+      Measurement m;
+      m.uv = k->features.undistorted[i];
+      m.right_u = k->depth.has(i) ? k->depth.right_u[i] : -1.0;
+      m.sigma = scales[static_cast<std::size_t>(k->features.keypoints[i].octave)];
+      problem.observations.push_back({pose_index[kf], n, m});
+      problem.observation_keys.emplace_back(problem.point_ids[n], kf);
+    }
+  }
+  return problem;
+}
+
+// Under the map's exclusive lock: the optimised poses and points, the outlier observations removed
+// (and points left without any erased). Returns the outliers removed.
+std::size_t write_back_local_ba(const LocalBaProblem& problem, const BaResult& result, Map& map,
+                                const std::vector<double>& scales) {
+  for (std::size_t i = 0; i < problem.local_ids.size(); ++i) {
+    if (KeyFrame* k = map.keyframe(problem.local_ids[i]); k && !problem.poses[i].fixed) k->T_cw = result.poses[i];
   }
   std::size_t outliers = 0;
-  for (std::size_t o = 0; o < observations.size(); ++o) {
+  for (std::size_t o = 0; o < problem.observations.size(); ++o) {
     if (!result.outlier[o]) continue;
-    const auto [point_id, kf] = observation_keys[o];
+    const auto [point_id, kf] = problem.observation_keys[o];
     MapPoint* p = map.point(point_id);
     KeyFrame* k = map.keyframe(kf);
     if (!p || !k) continue;
@@ -273,17 +283,32 @@ std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>
     p->observations.erase(it);
     ++outliers;
   }
-  for (std::size_t n = 0; n < point_ids.size(); ++n) {
-    MapPoint* p = map.point(point_ids[n]);
+  for (std::size_t n = 0; n < problem.point_ids.size(); ++n) {
+    MapPoint* p = map.point(problem.point_ids[n]);
     if (!p) continue;
     if (p->observations.empty()) {
-      map.erase_point(point_ids[n]);
+      map.erase_point(problem.point_ids[n]);
       continue;
     }
     p->position = result.points[n];
-    map.update_point_statistics(point_ids[n], scales_);
+    map.update_point_statistics(problem.point_ids[n], scales);
   }
   return outliers;
+}
+
+}  // namespace
+
+std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>* stop) {
+  LocalBaProblem problem;
+  {
+    std::shared_lock lock(map.mutex());
+    if (!map.keyframe(keyframe)) return 0;
+    problem = collect_local_ba(keyframe, map, options_.ba_window, scales_);
+  }
+  if (problem.observations.empty()) return 0;
+  const BaResult result = bundle_adjust(problem.poses, problem.points, problem.observations, model_, BaOptions{}, stop);
+  std::unique_lock lock(map.mutex());
+  return write_back_local_ba(problem, result, map, scales_);
 }
 
 std::size_t LocalMapper::cull_keyframes(Id keyframe, Map& map) {

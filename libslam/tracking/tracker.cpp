@@ -246,6 +246,50 @@ bool Tracker::initialize(TrackingFrame& frame, Map& map, TrackResult& result) {
   return true;
 }
 
+// Under the map's shared lock: the motion model (then a wider window), else the reference
+// keyframe, then the local map. Returns the inliers of the last optimisation; T_cw and matched
+// hold the estimate, `local` the local map's points, result.matches the local-map matches.
+std::size_t Tracker::estimate_pose(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
+                                   std::vector<Id>& local, TrackResult& result) const {
+  const auto enough = [&](std::size_t count) { return count >= static_cast<std::size_t>(options_.min_motion_matches); };
+  std::size_t inliers = 0;
+  if (velocity_ && state_ == TrackingState::Ok) {
+    std::size_t found = match_by_projection(frame, last_matched_, map, T_cw, options_.motion_radius_px, matched);
+    if (!enough(found)) {
+      std::fill(matched.begin(), matched.end(), kNoId);
+      found = match_by_projection(frame, last_matched_, map, T_cw, kWiderRadius * options_.motion_radius_px, matched);
+    }
+    if (enough(found)) inliers = optimize(frame, map, T_cw, matched);
+  }
+  if (!enough(inliers)) {
+    std::fill(matched.begin(), matched.end(), kNoId);
+    T_cw = last_T_cw_;
+    inliers = enough(match_reference(frame, map, matched)) ? optimize(frame, map, T_cw, matched) : 0;
+  }
+  if (!enough(inliers)) return inliers;
+  local = local_points(map, matched);
+  match_by_projection(frame, local, map, T_cw, options_.local_map_radius_px, matched);
+  result.matches =
+      static_cast<std::size_t>(std::count_if(matched.begin(), matched.end(), [](Id id) { return id != kNoId; }));
+  return optimize(frame, map, T_cw, matched);
+}
+
+// Under the map's exclusive lock: the point statistics culling relies on, and a keyframe when the
+// policy asks for one.
+void Tracker::update_map(TrackingFrame& frame, Map& map, const SE3& T_cw, const std::vector<Id>& matched,
+                         const std::vector<Id>& local, TrackResult& result) {
+  for (Id id : local) {
+    if (MapPoint* p = map.point(id)) ++p->visible;
+  }
+  for (Id id : matched) {
+    if (MapPoint* p = id == kNoId ? nullptr : map.point(id)) ++p->found;
+  }
+  if (need_keyframe(frame, map, matched)) {
+    result.new_keyframe =
+        make_keyframe(frame, map, T_cw, matched, static_cast<std::size_t>(options_.keyframe_new_points_min));
+  }
+}
+
 TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
   TrackResult result;
   if (state_ == TrackingState::Lost) {
@@ -266,54 +310,19 @@ TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
   }
   std::vector<Id> matched(frame.features.size(), kNoId);
   SE3 T_cw = velocity_ ? *velocity_ * last_T_cw_ : last_T_cw_;
-  std::size_t inliers = 0;
   std::vector<Id> local;
   {
     std::shared_lock lock(map.mutex());
-    if (velocity_ && state_ == TrackingState::Ok) {
-      std::size_t found = match_by_projection(frame, last_matched_, map, T_cw, options_.motion_radius_px, matched);
-      if (found < static_cast<std::size_t>(options_.min_motion_matches)) {
-        std::fill(matched.begin(), matched.end(), kNoId);
-        found = match_by_projection(frame, last_matched_, map, T_cw, kWiderRadius * options_.motion_radius_px, matched);
-      }
-      if (found >= static_cast<std::size_t>(options_.min_motion_matches)) inliers = optimize(frame, map, T_cw, matched);
-    }
-    if (inliers < static_cast<std::size_t>(options_.min_motion_matches)) {
-      std::fill(matched.begin(), matched.end(), kNoId);
-      T_cw = last_T_cw_;
-      if (match_reference(frame, map, matched) >= static_cast<std::size_t>(options_.min_motion_matches)) {
-        inliers = optimize(frame, map, T_cw, matched);
-      } else {
-        inliers = 0;
-      }
-    }
-    if (inliers >= static_cast<std::size_t>(options_.min_motion_matches)) {
-      local = local_points(map, matched);
-      match_by_projection(frame, local, map, T_cw, options_.local_map_radius_px, matched);
-      result.matches =
-          static_cast<std::size_t>(std::count_if(matched.begin(), matched.end(), [](Id id) { return id != kNoId; }));
-      inliers = optimize(frame, map, T_cw, matched);
-    }
+    result.inliers = estimate_pose(frame, map, T_cw, matched, local, result);
   }
-  result.inliers = inliers;
-  const bool ok = inliers >= static_cast<std::size_t>(options_.min_inliers);
-  if (!ok) {
+  if (result.inliers < static_cast<std::size_t>(options_.min_inliers)) {
     state_ = ++lost_frames_ > options_.lost_after_frames ? TrackingState::Lost : TrackingState::RecentlyLost;
     result.state = state_;
     return result;
   }
   {
     std::unique_lock lock(map.mutex());
-    for (Id id : local) {
-      if (MapPoint* p = map.point(id)) ++p->visible;
-    }
-    for (Id id : matched) {
-      if (MapPoint* p = id == kNoId ? nullptr : map.point(id)) ++p->found;
-    }
-    if (need_keyframe(frame, map, matched)) {
-      result.new_keyframe =
-          make_keyframe(frame, map, T_cw, matched, static_cast<std::size_t>(options_.keyframe_new_points_min));
-    }
+    update_map(frame, map, T_cw, matched, local, result);
   }
   state_ = TrackingState::Ok;
   lost_frames_ = 0;

@@ -51,6 +51,10 @@ class Tracker {
 
  private:
   bool initialize(TrackingFrame& frame, Map& map, TrackResult& result);
+  std::size_t estimate_pose(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
+                            std::vector<Id>& local, TrackResult& result) const;
+  void update_map(TrackingFrame& frame, Map& map, const SE3& T_cw, const std::vector<Id>& matched,
+                  const std::vector<Id>& local, TrackResult& result);
   std::size_t match_by_projection(const TrackingFrame& frame, const std::vector<Id>& candidates, const Map& map,
                                   const SE3& T_cw, double radius, std::vector<Id>& matched) const;
   std::size_t match_reference(const TrackingFrame& frame, const Map& map, std::vector<Id>& matched) const;

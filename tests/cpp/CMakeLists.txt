@@ -20,9 +20,10 @@ stillpoint_add_test(feature matching_test SOURCES feature/matching_test.cpp
 
 if(STILLPOINT_BUILD_BENCHMARKS)
   add_executable(bench_feature bench/feature_bench.cpp)
-  target_link_libraries(bench_feature PRIVATE stillpoint::feature benchmark::benchmark
+  target_link_libraries(bench_feature PRIVATE stillpoint::feature stillpoint::system benchmark::benchmark
     opencv_features2d opencv_imgcodecs opencv_imgproc opencv_calib3d)
-  target_compile_definitions(bench_feature PRIVATE STILLPOINT_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  target_compile_definitions(bench_feature PRIVATE STILLPOINT_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+    STILLPOINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   set_target_properties(bench_feature PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
   stillpoint_apply_defaults(bench_feature)
 endif()

@@ -88,3 +88,40 @@ def test_real_model_finds_the_astronaut(shared_datasets):
     assert people[0].score == pytest.approx(0.878, abs=0.01)
     assert people[0].box == pytest.approx((12, 18, 365, 511), abs=3)
     assert people[0].mask.sum() == pytest.approx(108_849, rel=0.02)  # PROVENANCE.md's reference count
+
+
+def test_python_and_cpp_decoders_agree_on_the_same_raw_outputs(tmp_path):
+    """One set of rules: stillpoint-segment dumps the network's raw outputs for a real Bonn frame
+    and its own (C++) decoding; the Python decoder, given those very tensors, finds the same
+    people with the same scores, boxes and mask areas."""
+    import json
+    import subprocess
+
+    from stillpoint.paths import segment_binary, shared_dir
+
+    shared = shared_dir()
+    model = shared / "models" / "yolo11n-seg-320-dq.onnx" if shared else None
+    frames = shared / "datasets" / "bonn_crowd_busy100" / "rgb" if shared else None
+    if model is None or not model.is_file() or not frames.is_dir():
+        pytest.skip("the shared 320 model or the Bonn frames are not found")
+    image_path = sorted(frames.glob("*.png"))[39]  # two people in view
+    out = tmp_path / "seg"
+    command = [str(segment_binary()), "--config", "configs/bonn.yaml", "--image", str(image_path)]
+    command += ["--dump-outputs", "--set", "dynamic.dilation_px=0", "--out", str(out)]
+    result = subprocess.run(command, capture_output=True, text=True, check=False)
+    assert result.returncode == 0, result.stderr
+    cpp = json.loads((out / "segmentation.json").read_text())["frames"][0]["instances"]
+    assert len(cpp) >= 2
+    output0 = np.load(out / "raw" / f"{image_path.stem}.output0.npy")
+    output1 = np.load(out / "raw" / f"{image_path.stem}.output1.npy")
+    image = cv2.imread(str(image_path))
+    _, geometry = letterbox(image, 320, 320)
+    size = (320, 320)
+    ours = decode(output0, output1, geometry, image.shape[:2], size, confidence=0.5, iou=0.6, classes={0})
+    assert len(ours) == len(cpp)
+    for mine, theirs in zip(ours, sorted(cpp, key=lambda i: -i["score"])):
+        assert theirs["class"] == "person" and mine.class_id == 0
+        assert mine.score == pytest.approx(theirs["score"], abs=1e-5)
+        x1, y1, x2, y2 = mine.box
+        assert np.allclose([x1, y1, x2 - x1, y2 - y1], theirs["box"], atol=0.5)
+        assert int(mine.mask.sum()) == pytest.approx(theirs["pixels"], rel=0.02)

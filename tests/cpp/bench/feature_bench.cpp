@@ -15,6 +15,7 @@
 #include "feature/matcher.h"
 #include "feature/orb_extractor.h"
 #include "feature/stereo_matcher.h"
+#include "system/config.h"
 
 namespace {
 
@@ -165,30 +166,9 @@ const EurocPair& euroc_pair() {
   static const EurocPair pair = [] {
     const fs::path mav0 = shared() / "euroc_V1_01_easy_micro" / "mav0";
     const std::string name = "1403715273262142976.png";
-    sp::CameraOptions camera;
-    camera.type = sp::SensorType::Stereo;
-    camera.width = 752;
-    camera.height = 480;
-    camera.left = {458.654, 457.296, 367.215, 248.375, -0.28340811, 0.07395907, 0.00019359, 1.76187114e-05, 0.0};
-    camera.right = sp::PinholeOptions{457.587,    456.134,     379.999,         255.238, -0.28368365,
-                                      0.07451284, -0.00010473, -3.55590700e-05, 0.0};
-    camera.rectified = false;
-    camera.right_from_left = {0.999997256478,
-                              0.002312067192,
-                              0.000376008102,
-                              -0.110073808127,
-                              -0.002317135723,
-                              0.999898048507,
-                              0.014089835847,
-                              0.000399121547,
-                              -0.000343393121,
-                              -0.014090668453,
-                              0.999900662638,
-                              -0.000853702503,
-                              0,
-                              0,
-                              0,
-                              1};
+    // The calibration the SLAM runs use: configs/euroc.yaml (masking off: no model needed here).
+    const sp::CameraOptions camera =
+        sp::load_config(fs::path(STILLPOINT_SOURCE_DIR) / "configs" / "euroc.yaml", {"dynamic.enabled=false"}).camera;
     EurocPair out{{}, {}, sp::StereoRig(camera)};
     out.rig.rectify(cv::imread((mav0 / "cam0" / "data" / name).string(), cv::IMREAD_GRAYSCALE),
                     cv::imread((mav0 / "cam1" / "data" / name).string(), cv::IMREAD_GRAYSCALE), out.left, out.right);

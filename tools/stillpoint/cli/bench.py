@@ -15,7 +15,16 @@ from stillpoint.errors import StillpointError
 from stillpoint.io.atomic import write_text_atomically
 from stillpoint.io.datasets import find_groundtruth
 from stillpoint.paths import slam_binary
-from stillpoint.runner.bench import TRAJECTORY_FILE, Cell, Matrix, RunSpec, load_matrix, run_matrix, summarise
+from stillpoint.runner.bench import (
+    TRAJECTORY_FILE,
+    Cell,
+    Matrix,
+    RunSpec,
+    load_matrix,
+    plan,
+    run_matrix,
+    summarise,
+)
 from stillpoint.runner.evaluate import EvalRequest, run_evaluation
 
 REPORT_ROWS = (
@@ -150,7 +159,7 @@ def main(matrix_path: Path, out: Path | None = None, jobs: int = 1, repeats: int
     binary = slam_binary() if matrix.estimator is None else Path(matrix.estimator[0])
     from tqdm import tqdm
 
-    total = len(matrix.sequences) * len(matrix.configurations) * matrix.repeats
+    total = len(plan(matrix, out))
     with tqdm(total=total, desc=f"bench {matrix.name}", unit="run", file=sys.stderr) as bar:
         specs = run_matrix(matrix, out, binary, jobs, evaluate_run, progress=bar.update)
     cells = summarise(matrix, specs)
