@@ -21,12 +21,4 @@ configurations:
     set: {dynamic.enabled: true, dynamic.model: ../../../shared/models/yolo11n-seg-480x640-dq.onnx, dynamic.input_width: 640, dynamic.input_height: 480}
   - name: yolo640
     set: {dynamic.enabled: true, dynamic.model: ../../../shared/models/yolo11n-seg-640-dq.onnx, dynamic.input_width: 640, dynamic.input_height: 640}
-  # Dilation with the default model (320): 0 / 2 / 5 (the default) / 10 px.
-  - name: dilate0_320
-    set: {dynamic.enabled: true, dynamic.dilation_px: 0}
-  - name: dilate2_320
-    set: {dynamic.enabled: true, dynamic.dilation_px: 2}
-  - name: dilate5_320
-    set: {dynamic.enabled: true, dynamic.dilation_px: 5}
-  - name: dilate10_320
-    set: {dynamic.enabled: true, dynamic.dilation_px: 10}
+  # Dilation with the default model: configs/bench/masking_dilation.yaml.

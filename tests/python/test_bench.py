@@ -47,7 +47,7 @@ TWO_NOISES = """  - name: precise
 def test_bench_runs_every_cell_reports_medians_and_resumes(tmp_path, capsys):
     matrix = write_matrix(tmp_path, TWO_NOISES)
     out = tmp_path / "result"
-    assert bench.main(matrix, out, jobs=2) == 0
+    assert bench.run_bench(matrix, out, jobs=2) == 0
     report = json.loads((out / "report.json").read_text())
     cells = {cell["configuration"]: cell for cell in report["cells"]}
     assert cells["precise"]["ok"] == 3 and cells["noisy"]["ok"] == 3
@@ -63,13 +63,13 @@ def test_bench_runs_every_cell_reports_medians_and_resumes(tmp_path, capsys):
     calls = (out / "runs" / "fixture" / "precise" / "calls.log").read_text().split()
     assert len(calls) == 3
     # A second run redoes nothing.
-    assert bench.main(matrix, out, jobs=2) == 0
+    assert bench.run_bench(matrix, out, jobs=2) == 0
     assert (out / "runs" / "fixture" / "precise" / "calls.log").read_text().split() == calls
     # compare: the noisy configuration against the precise one as baseline
     capsys.readouterr()
     run_a = out / "runs" / "fixture" / "precise" / "00"
     run_b = out / "runs" / "fixture" / "noisy" / "00"
-    assert compare.main([run_a, run_b], baseline=str(run_a), style="md") == 0
+    assert compare.compare_runs([run_a, run_b], baseline=str(run_a), style="md") == 0
     table = capsys.readouterr().out
     assert "| fixture | ape_trans rmse | m |" in table
     assert "| lookup |" in table and "| total |" in table
@@ -87,7 +87,7 @@ def test_failed_and_lost_runs_are_reported_not_dropped(tmp_path, capsys):
         repeats=2,
     )
     out = tmp_path / "result"
-    assert bench.main(matrix, out, jobs=1) == 1
+    assert bench.run_bench(matrix, out, jobs=1) == 1
     report = json.loads((out / "report.json").read_text())
     cells = {cell["configuration"]: cell for cell in report["cells"]}
     assert cells["fails"]["ok"] == 0
@@ -107,7 +107,7 @@ def test_lost_half_shows_in_coverage(tmp_path):
         repeats=1,
     )
     out = tmp_path / "result"
-    assert bench.main(matrix, out) == 0
+    assert bench.run_bench(matrix, out) == 0
     cell = json.loads((out / "report.json").read_text())["cells"][0]
     assert cell["coverage"]["median"] == pytest.approx(0.5)
 
@@ -169,7 +169,7 @@ def test_a_start_frame_sweep_gives_a_spread_to_deterministic_runs(tmp_path):
     matrix = write_matrix(tmp_path, "  - name: noisy\n    set: {stand_in.noise: 0.05}\n", repeats=1)
     matrix.write_text(matrix.read_text().replace("repeats: 1\n", "repeats: 1\nstart_frames: [0, 5, 10]\n"))
     out = tmp_path / "result"
-    assert bench.main(matrix, out, jobs=1) == 0
+    assert bench.run_bench(matrix, out, jobs=1) == 0
     runs = sorted(p.name for p in (out / "runs" / "fixture" / "noisy").iterdir() if p.is_dir())
     assert runs == ["s0000-00", "s0005-00", "s0010-00"]
     status = json.loads((out / "runs" / "fixture" / "noisy" / "s0010-00" / "status.json").read_text())

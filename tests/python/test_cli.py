@@ -24,7 +24,7 @@ def test_doctor_reports_binary_opencv_packages_and_shared(binary, capsys):
 def test_doctor_text_names_what_is_missing(binary, monkeypatch, tmp_path, capsys):
     monkeypatch.setenv("STILLPOINT_SHARED", str(tmp_path / "absent"))
     monkeypatch.setenv(BINARY_ENV, str(tmp_path / "no-binary"))
-    assert doctor.main() == 1
+    assert doctor.report() == 1
     text = capsys.readouterr().out
     assert "not built" in text
     assert "shared data       not found" in text
@@ -105,3 +105,15 @@ def test_help_of_the_executables(binary, program):
 
     result = subprocess.run([str(binary.with_name(program)), "--help"], capture_output=True, text=True)
     assert result.returncode == 0 and "--config" in result.stdout
+
+
+def test_every_cli_module_has_the_one_entry_point_signature():
+    import inspect
+
+    for module in main.SUBCOMMANDS:
+        parameters = list(inspect.signature(module.main).parameters)
+        assert len(parameters) == 1, module.__name__
+    with pytest.raises(SystemExit) as exited:
+        main.SUBCOMMANDS[-1].main(["score", "--help"])  # masks score, through its module's main(argv)
+    assert exited.value.code == 0
+

@@ -21,8 +21,9 @@ from stillpoint.sim.generate import SimRequest, generate
 pytestmark = pytest.mark.slow  # every test here runs SLAM over a sequence
 
 ROOT = Path(__file__).resolve().parents[2]
-# Thresholds are the measured values (docs/BENCHMARKS.md) with margin: RGB-D 5.4 mm, stereo 6.0 mm
-# on these 150 frames; fr1/rpy 100 frames 23.2 mm (the documented target: 30 mm); EuRoC micro 0.68 mm.
+# Thresholds are the measured values (docs/BENCHMARKS.md, "SLAM core", from frame 0) with margin:
+# RGB-D 6.6 mm, stereo 7.3 mm on these 150 frames (0.049-0.073 over three start frames); fr1/rpy
+# 100 frames 23.2 mm (the documented target: 30 mm); EuRoC micro 0.77 mm.
 SIM_RGBD_ATE_M = 0.012
 SIM_STEREO_ATE_M = 0.015
 TUM_FR1_ATE_M = 0.030

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 from stillpoint.bag.convert import PRESETS, ConvertRequest, convert
@@ -94,3 +95,10 @@ def run_convert(args: argparse.Namespace) -> int:
     for key, value in record.items():
         print(f"{key}: {value}")
     return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """`stillpoint bag ARGS` (the one entry-point signature of every cli module)."""
+    from stillpoint.cli.main import main as stillpoint_main
+
+    return stillpoint_main(["bag", *(argv or [])])

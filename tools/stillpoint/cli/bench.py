@@ -6,6 +6,7 @@ import argparse
 import dataclasses
 import json
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -48,7 +49,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--out", type=Path, help="output folder (default: bench-results/<matrix name>)")
     parser.add_argument("--jobs", type=int, default=1, help="runs at the same time (1)")
     parser.add_argument("--repeats", type=int, help="override the matrix's repeat count")
-    parser.set_defaults(handler=lambda args, extra: main(args.matrix, args.out, args.jobs, args.repeats))
+    parser.set_defaults(handler=lambda args, extra: run_bench(args.matrix, args.out, args.jobs, args.repeats))
 
 
 def evaluate_run(spec: RunSpec, options: EvalOptions) -> dict[str, Any]:
@@ -147,7 +148,7 @@ def write_figures(cells: list[Cell], folder: Path) -> list[str]:
     return ["ape_rmse.png"]
 
 
-def main(matrix_path: Path, out: Path | None = None, jobs: int = 1, repeats: int | None = None) -> int:
+def run_bench(matrix_path: Path, out: Path | None = None, jobs: int = 1, repeats: int | None = None) -> int:
     matrix = load_matrix(matrix_path)
     if repeats is not None:
         if repeats < 1:
@@ -184,3 +185,10 @@ def main(matrix_path: Path, out: Path | None = None, jobs: int = 1, repeats: int
     print(report_markdown(matrix, cells, []))
     print(f"report: {out / 'report.md'}" + (f" ({failed} run(s) failed)" if failed else ""))
     return 0 if failed == 0 else 1
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """`stillpoint bench ARGS` (the one entry-point signature of every cli module)."""
+    from stillpoint.cli.main import main as stillpoint_main
+
+    return stillpoint_main(["bench", *(argv or [])])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
 from stillpoint.core.compare import comparison_rows, load_run, timing_rows
@@ -26,10 +27,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="a run folder (its label is the baseline) or a label, e.g. orb-slam3",
     )
     parser.add_argument("--format", choices=("md", "csv", "json", "text"), default="text")
-    parser.set_defaults(handler=lambda args, extra: main(args.runs, args.baseline, args.format))
+    parser.set_defaults(handler=lambda args, extra: compare_runs(args.runs, args.baseline, args.format))
 
 
-def main(run_paths: list[Path], baseline: str, style: str = "text") -> int:
+def compare_runs(run_paths: list[Path], baseline: str, style: str = "text") -> int:
     paths = list(run_paths)
     baseline_path = Path(baseline)
     if baseline_path.exists():
@@ -61,3 +62,10 @@ def main(run_paths: list[Path], baseline: str, style: str = "text") -> int:
         print()
         print(format_table(time_headers, time_rows, style), end="")
     return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """`stillpoint compare ARGS` (the one entry-point signature of every cli module)."""
+    from stillpoint.cli.main import main as stillpoint_main
+
+    return stillpoint_main(["compare", *(argv or [])])

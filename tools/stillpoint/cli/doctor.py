@@ -7,6 +7,7 @@ import importlib.metadata
 import json
 import platform
 import subprocess
+from collections.abc import Sequence
 from typing import Any
 
 from stillpoint import __version__
@@ -20,7 +21,7 @@ SHARED_MODELS = ("yolo11n-seg-640-dq.onnx", "yolo11n-seg-320-dq.onnx", "yolo11n-
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser("doctor", help="report versions and where data and models are found")
     parser.add_argument("--json", action="store_true", help="print the report as JSON")
-    parser.set_defaults(handler=lambda args, extra: main(as_json=args.json))
+    parser.set_defaults(handler=lambda args, extra: report(as_json=args.json))
 
 
 def binary_report() -> dict[str, Any]:
@@ -85,7 +86,7 @@ def format_report(report: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def main(as_json: bool = False) -> int:
+def report(as_json: bool = False) -> int:
     """Prints the report; returns 1 when the binary or a required package is missing."""
     report = collect()
     print(json.dumps(report, indent=2) if as_json else format_report(report))
@@ -94,3 +95,10 @@ def main(as_json: bool = False) -> int:
 
 
 __all__ = ["collect", "main"]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """`stillpoint doctor ARGS` (the one entry-point signature of every cli module)."""
+    from stillpoint.cli.main import main as stillpoint_main
+
+    return stillpoint_main(["doctor", *(argv or [])])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
 from stillpoint.core.corrections import CORRECTIONS
@@ -58,7 +59,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     # The default since the strict check became opt-in; accepted so that older commands still run.
     parser.add_argument("--allow-duplicate-stamps", action="store_true", help=argparse.SUPPRESS)
-    parser.set_defaults(handler=lambda args, extra: main(request_from_args(args)))
+    parser.set_defaults(handler=lambda args, extra: evaluate_and_report(request_from_args(args)))
 
 
 def request_from_args(args: argparse.Namespace) -> EvalRequest:
@@ -111,7 +112,7 @@ def summary_lines(evaluation: Evaluation) -> list[str]:
     return lines
 
 
-def main(request: EvalRequest) -> int:
+def evaluate_and_report(request: EvalRequest) -> int:
     evaluation, record = run_evaluation(request)
     print(metrics_table(evaluation), end="")
     for line in summary_lines(evaluation):
@@ -122,3 +123,10 @@ def main(request: EvalRequest) -> int:
             (folder / "metrics.json").write_text(json.dumps(record, indent=2) + "\n")
         print(f"wrote {request.out / 'metrics.json'}" + (" and plots" if request.plots else ""))
     return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """`stillpoint eval ARGS` (the one entry-point signature of every cli module)."""
+    from stillpoint.cli.main import main as stillpoint_main
+
+    return stillpoint_main(["eval", *(argv or [])])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
 
 from stillpoint.errors import StillpointError
@@ -57,3 +58,10 @@ def run_export(weights: Path, imgsz: int, rect_text: str | None, out: Path) -> i
         exported = export.ultralytics_export(weights, imgsz, rect, Path(temp))
         run_rewrite(exported, out)
     return run_check(out, None)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """`stillpoint model ARGS` (the one entry-point signature of every cli module)."""
+    from stillpoint.cli.main import main as stillpoint_main
+
+    return stillpoint_main(["model", *(argv or [])])
