@@ -217,8 +217,8 @@ RunSummary SlamPipeline::run() {
 
 RunSummary run_slam(const SlamConfig& config, const std::filesystem::path& dataset, const RunOptions& options) {
   if (options.out.empty()) throw Error("--out is required for a SLAM run (the folder for trajectories and run.json)");
-  prepare_output_folder(options.out);
-  SlamPipeline pipeline(config, dataset, options);
+  SlamPipeline pipeline(config, dataset, options);  // opens the dataset and loads the model first
+  prepare_output_folder(options.out);               // then the output folder, before any frame
   return pipeline.run();
 }
 

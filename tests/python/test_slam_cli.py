@@ -276,4 +276,6 @@ def test_a_missing_model_fails_at_start_up_naming_path_and_opt_out(binary, sim_t
     assert result.returncode == 1
     for fragment in (str(missing), "../shared/models", "--set dynamic.enabled=false"):
         assert fragment in result.stderr
-    assert not (tmp_path / "out" / "run.json").exists()
+    assert not (tmp_path / "out").exists()  # nothing is created before the inputs are known good
+    unwritable = slam_run(binary, sim_tum, Path("/proc/stillpoint-cannot-write-here"))
+    assert unwritable.returncode == 1 and "cannot create the output folder" in unwritable.stderr
