@@ -21,11 +21,6 @@ double FrameSource::duration_seconds() const {
   return static_cast<double>(index_.frames.back().stamp.ns - index_.frames.front().stamp.ns) * 1e-9;
 }
 
-cv::Size FrameSource::resolution() const {
-  if (expected_size_.area() == 0) load(0);
-  return expected_size_;
-}
-
 cv::Mat FrameSource::read_image(const std::filesystem::path& path, const FrameEntry& entry, const char* role) const {
   cv::Mat image = cv::imread(path.string(), cv::IMREAD_UNCHANGED);
   if (image.empty()) {

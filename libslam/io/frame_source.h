@@ -27,10 +27,7 @@ class FrameSource {
 
   std::size_t size() const { return index_.frames.size(); }
   const DatasetIndex& index() const { return index_; }
-  SensorType sensor() const { return index_.sensor; }
   double duration_seconds() const;
-  // Resolution of the first frame (read on first call).
-  cv::Size resolution() const;
 
   Frame load(std::size_t i) const;
 

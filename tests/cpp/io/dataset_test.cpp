@@ -73,7 +73,7 @@ TEST(Dataset, TumFramesCarryExactStampsAndPixels) {
   EXPECT_EQ(format_seconds(frame.stamp), stamp_text(2) + "000");
   EXPECT_EQ(cv::norm(frame.image, fixture_colour(2), cv::NORM_INF), 0.0);
   EXPECT_EQ(frame.depth.at<std::uint16_t>(3, 4), 5020);
-  EXPECT_EQ(source.resolution(), cv::Size(kFixtureWidth, kFixtureHeight));
+  EXPECT_EQ(frame.image.size(), cv::Size(kFixtureWidth, kFixtureHeight));
   EXPECT_NEAR(source.duration_seconds(), 2.0 / 30.0, 1e-6);
 }
 
@@ -257,7 +257,7 @@ TEST(Dataset, RealSequencesIndexAndDecode) {
 
   const FrameSource euroc_source(index_dataset(euroc, IndexOptions{}), cv::Size(752, 480));
   EXPECT_EQ(euroc_source.size(), 95u);
-  EXPECT_EQ(euroc_source.sensor(), SensorType::Stereo);
+  EXPECT_EQ(euroc_source.index().sensor, SensorType::Stereo);
   EXPECT_EQ(euroc_source.load(94).right.type(), CV_8UC1);
 
   EXPECT_EQ(index_dataset(bonn, IndexOptions{}).frames.size(), 100u);
