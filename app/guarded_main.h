@@ -46,6 +46,9 @@ int guarded_main(const std::string& program, CLI::App& app, int argc, char** arg
   } catch (const std::exception& e) {
     std::cerr << program << ": internal error: " << e.what() << "\n";
     return kExitFailure;
+  } catch (...) {
+    std::cerr << program << ": internal error: an exception that is not a std::exception\n";
+    return kExitFailure;
   }
 }
 

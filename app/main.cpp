@@ -122,7 +122,9 @@ int run(const Arguments& args) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+// The option definitions (CLI11) throw only for a programming error in them; everything that runs
+// is inside guarded_main, which turns every exception into a message and an exit code.
+int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   CLI::App app{"Stillpoint visual SLAM (RGB-D and stereo) with dynamic-object masking"};
   Arguments args;
   add_options(app, args);

@@ -41,7 +41,9 @@ int run(const Arguments& args) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+// The option definitions (CLI11) throw only for a programming error in them; everything that runs
+// is inside guarded_main, which turns every exception into a message and an exit code.
+int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   CLI::App app{"Stillpoint masks without SLAM: segment images or a dataset with the config's dynamic section"};
   Arguments args;
   app.add_option("--config", args.config, "configuration whose `dynamic` (and camera/dataset) sections are used")

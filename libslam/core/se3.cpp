@@ -36,7 +36,7 @@ SE3 se3_from_row_major(const std::vector<double>& values) {
 
 std::vector<double> se3_to_row_major(const SE3& T) {
   std::vector<double> out(16);
-  const Eigen::Matrix4d M = T.matrix();
+  const Eigen::Matrix4d& M = T.matrix();
   for (int r = 0; r < 4; ++r) {
     for (int c = 0; c < 4; ++c) out[static_cast<std::size_t>(r * 4 + c)] = M(r, c);
   }

@@ -170,7 +170,7 @@ cv::Mat MaskPropagator::fit(Track& track, const std::vector<cv::Point2f>& moved,
   }
   if (static_cast<int>(from.size()) < options_.min_corners) return {};
   std::vector<unsigned char> inliers;
-  const cv::Mat A = cv::estimateAffinePartial2D(from, to, inliers, cv::RANSAC, options_.ransac_threshold_px);
+  cv::Mat A = cv::estimateAffinePartial2D(from, to, inliers, cv::RANSAC, options_.ransac_threshold_px);
   if (A.empty()) return {};
   const double scale = std::hypot(A.at<double>(0, 0), A.at<double>(1, 0));
   const auto inlier_count = static_cast<double>(std::count(inliers.begin(), inliers.end(), 1));

@@ -101,6 +101,7 @@ DepthMeasurements StereoMatcher::match(const FeatureSet& left, const FeatureSet&
   }
   if (candidates.empty()) return out;
   std::vector<int> sads;
+  sads.reserve(candidates.size());
   for (const Candidate& c : candidates) sads.push_back(c.sad);
   std::nth_element(sads.begin(), sads.begin() + sads.size() / 2, sads.end());
   const double threshold = options_.outlier_factor * sads[sads.size() / 2];

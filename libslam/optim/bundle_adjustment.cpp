@@ -66,6 +66,7 @@ BaResult bundle_adjust(const std::vector<BaPose>& input, const std::vector<Eigen
                        const std::vector<BaObservation>& observations, const ProjectionModel& model,
                        const BaOptions& options, const std::atomic<bool>* stop) {
   std::vector<PoseBlock> poses;
+  poses.reserve(input.size());
   for (const BaPose& p : input) poses.push_back(pose_to_block(p.T_cw));
   std::vector<Eigen::Vector3d> points = input_points;
   std::vector<bool> outlier(observations.size(), false);
