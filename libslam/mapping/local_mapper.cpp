@@ -1,12 +1,12 @@
 #include "mapping/local_mapper.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <mutex>
 #include <set>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "feature/matcher.h"
 #include "map/projection.h"
 #include "optim/bundle_adjustment.h"
@@ -43,9 +43,9 @@ MappingStats LocalMapper::process(Id keyframe, Map& map, const std::atomic<bool>
     stats.fused = fuse(keyframe, map);
     map.update_connections(keyframe);
   }
-  const auto ba_start = std::chrono::steady_clock::now();
+  const Stopwatch ba_time;
   stats.ba_outliers = local_ba(keyframe, map, stop);
-  stats.ba_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - ba_start).count();
+  stats.ba_ms = ba_time.milliseconds();
   {
     std::unique_lock lock(map.mutex());
     stats.culled_keyframes = cull_keyframes(keyframe, map);

@@ -1,18 +1,11 @@
 #include "system/frame_preparation.h"
 
-#include <chrono>
-
+#include "core/stopwatch.h"
 #include "feature/grey_image.h"
 
 namespace sp {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double milliseconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
-}
 
 StereoMatchOptions stereo_options(const CameraOptions& camera) {
   StereoMatchOptions options;
@@ -37,7 +30,7 @@ FramePreparation::FramePreparation(const SlamConfig& config, const RunGeometry& 
 }
 
 void FramePreparation::mask(const Frame& frame, const cv::Mat& grey, PreparedFrame& out, ExclusionMask& mask) const {
-  const auto start = Clock::now();
+  const Stopwatch time;
   const cv::Mat segmented = geometry_.rig ? geometry_.rig->rectify_left(frame.image) : frame.image;
   const std::filesystem::path& image_file = source_.index().frames[frame.index].primary;
   const FrameMask m = masker_->mask_for({frame.index, image_file, segmented, {}}, grey, [&](std::size_t from) {
@@ -57,7 +50,7 @@ void FramePreparation::mask(const Frame& frame, const cv::Mat& grey, PreparedFra
   record.mask_frame = m.source_frame;
   record.mask_margin_px = m.margin_px;
   record.segment_ms = m.segment_ms;
-  record.mask_ms = milliseconds(start, Clock::now());
+  record.mask_ms = time.milliseconds();
 }
 
 PreparedFrame FramePreparation::process(const Frame& frame) const {
@@ -73,14 +66,14 @@ PreparedFrame FramePreparation::process(const Frame& frame) const {
   TrackingFrame& tracking = out.tracking;
   tracking.index = frame.index;
   tracking.stamp = frame.stamp;
-  const auto extract_start = Clock::now();
+  const Stopwatch extract_time;
   tracking.features = extractor_.extract(grey, exclusion);
   const FeatureSet right_features = geometry_.rig ? extractor_.extract(right) : FeatureSet{};
-  record.extract_ms = milliseconds(extract_start, Clock::now());
-  const auto depth_start = Clock::now();
+  record.extract_ms = extract_time.milliseconds();
+  const Stopwatch depth_time;
   tracking.depth = stereo_matcher_ ? stereo_matcher_->match(tracking.features, right_features)
                                    : rgbd_measurements(tracking.features, frame.depth, depth_model_);
-  record.depth_ms = milliseconds(depth_start, Clock::now());
+  record.depth_ms = depth_time.milliseconds();
   record.features = tracking.features.size();
   record.masked_corners = tracking.features.masked_out;
   record.with_depth = tracking.depth.matched();

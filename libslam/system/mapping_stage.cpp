@@ -1,6 +1,6 @@
 #include "system/mapping_stage.h"
 
-#include <chrono>
+#include "core/stopwatch.h"
 
 namespace sp {
 
@@ -16,7 +16,7 @@ LocalMapper& MappingStage::mapper(std::size_t map) {
 }
 
 void MappingStage::process(const KeyframeJob& job, const std::atomic<bool>* newer_waiting, std::size_t queue) {
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch time;
   const MappingStats stats = mapper(job.map).process(job.keyframe, atlas_.map(job.map), newer_waiting);
   KeyframeRecord record;
   record.frame = job.frame;
@@ -29,7 +29,7 @@ void MappingStage::process(const KeyframeJob& job, const std::atomic<bool>* newe
   record.ba_outliers = stats.ba_outliers;
   record.culled_keyframes = stats.culled_keyframes;
   record.ba_ms = stats.ba_ms;
-  record.total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  record.total_ms = time.milliseconds();
   records_.push_back(record);
 }
 

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "io/run_record.h"
 #include "system/dataset_check.h"
 #include "system/frame_preparation.h"
@@ -23,12 +24,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr std::size_t kProgressEvery = 30;  // frames between progress lines
-
-double milliseconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
-}
-
-double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 // Resident set size of this process [MB] from /proc/self/statm (0 where it is not available).
 double resident_mb() {
@@ -107,20 +102,20 @@ class SlamPipeline {
   TrackingStage tracking_;
   MappingStage mapping_;
   std::vector<FrameRecord> records_;
-  Clock::time_point started_ = Clock::now();
+  Stopwatch started_;
   std::string stop_reason_;  // why the run ended early; empty when it ran to the end
 };
 
 void SlamPipeline::process(const Frame& frame, MappingRunner& mapping) {
-  const auto start = Clock::now();
+  const Stopwatch time;
   TrackedFrame tracked = tracking_.process(preparation_.process(frame), mapping.waiting());
   FrameRecord& record = tracked.record;
   if (tracked.keyframe) {
-    const auto handover = Clock::now();
+    const Stopwatch handover;
     mapping.submit(*tracked.keyframe);
-    record.map_ms = milliseconds(handover, Clock::now());
+    record.map_ms = handover.milliseconds();
   }
-  record.total_ms = milliseconds(start, Clock::now());
+  record.total_ms = time.milliseconds();
   record.rss_mb = resident_mb();
   records_.push_back(std::move(record));
 }
@@ -129,8 +124,8 @@ void SlamPipeline::progress_line() const {
   const Map& map = atlas_.maps().back();
   std::shared_lock lock(map.mutex());
   spdlog::info("frame {}/{}  {:.1f} fps  {}  map {}: {} keyframes, {} points", records_.size(), source_.size(),
-               records_.size() / seconds_since(started_), records_.back().state, atlas_.size() - 1,
-               map.keyframes().size(), map.points().size());
+               records_.size() / started_.seconds(), records_.back().state, atlas_.size() - 1, map.keyframes().size(),
+               map.points().size());
 }
 
 void SlamPipeline::run_frames(StageRunners& runners) {
@@ -157,7 +152,7 @@ RunSummary SlamPipeline::summarise() const {
     summary.keyframes += map.keyframes().size();
     summary.points += map.points().size();
   }
-  summary.seconds = seconds_since(started_);
+  summary.seconds = started_.seconds();
   summary.complete = stop_reason_.empty();
   summary.reason = stop_reason_;
   return summary;

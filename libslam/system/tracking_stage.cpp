@@ -1,8 +1,9 @@
 #include "system/tracking_stage.h"
 
-#include <chrono>
 #include <mutex>
 #include <shared_mutex>
+
+#include "core/stopwatch.h"
 
 namespace sp {
 
@@ -43,9 +44,9 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
   const std::size_t index = frame.tracking.index;
   const Timestamp stamp = frame.tracking.stamp;
   frame.tracking.mapping_queue = mapping_queue;
-  const auto start = std::chrono::steady_clock::now();
+  const Stopwatch time;
   const TrackResult result = tracker_.track(std::move(frame.tracking), atlas_);
-  record.track_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  record.track_ms = time.milliseconds();
   if (result.new_map) ++losses_;
   record.state = to_string(result.state);
   record.map = atlas_.size() - 1;
