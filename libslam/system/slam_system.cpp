@@ -65,8 +65,7 @@ class Pacer {
 class SlamPipeline {
  public:
   SlamPipeline(const SlamConfig& config, const std::filesystem::path& dataset, const RunOptions& options)
-      : config_(config),
-        options_(options),
+      : options_(options),
         source_(open_dataset(config, dataset, options.association_file),
                 cv::Size(config.camera.width, config.camera.height)),
         reader_(source_, config.dataset.on_bad_frame, options.start_frame, options.max_frames),
@@ -89,7 +88,6 @@ class SlamPipeline {
   RunSummary summarise() const;
   RunRecord record(const RunSummary& summary) const;
 
-  const SlamConfig& config_;
   const RunOptions& options_;
   const FrameSource source_;
   FrameReader reader_;
