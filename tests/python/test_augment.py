@@ -62,6 +62,7 @@ def test_bad_inputs(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_real_sequence_augmentation_runs_through_the_reader(shared_datasets, tmp_path, binary):
     record = augment(AugmentRequest(shared_datasets / "tum_fr1_rpy_first100", tmp_path / "aug", people=1))
     assert record["frames"] == 100 and record["frames_with_person"] >= 50

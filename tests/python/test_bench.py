@@ -44,6 +44,7 @@ TWO_NOISES = """  - name: precise
 """
 
 
+@pytest.mark.slow
 def test_bench_runs_every_cell_reports_medians_and_resumes(tmp_path, capsys):
     matrix = write_matrix(tmp_path, TWO_NOISES)
     out = tmp_path / "result"
@@ -75,6 +76,7 @@ def test_bench_runs_every_cell_reports_medians_and_resumes(tmp_path, capsys):
     assert "| lookup |" in table and "| total |" in table
 
 
+@pytest.mark.slow
 def test_failed_and_lost_runs_are_reported_not_dropped(tmp_path, capsys):
     matrix = write_matrix(
         tmp_path,
@@ -165,6 +167,7 @@ def test_modes_choose_how_the_estimator_runs(tmp_path):
     assert commands["free"][-2:] == ["--threads", "1"]
 
 
+@pytest.mark.slow
 def test_a_start_frame_sweep_gives_a_spread_to_deterministic_runs(tmp_path):
     matrix = write_matrix(tmp_path, "  - name: noisy\n    set: {stand_in.noise: 0.05}\n", repeats=1)
     matrix.write_text(matrix.read_text().replace("repeats: 1\n", "repeats: 1\nstart_frames: [0, 5, 10]\n"))

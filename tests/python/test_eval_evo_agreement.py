@@ -14,6 +14,8 @@ from stillpoint.runner.evaluate import EvalRequest, run_evaluation
 
 EVO_BIN = Path(sys.executable).parent
 TOLERANCE = 1e-9
+pytestmark = pytest.mark.slow  # runs the evo command-line tools on whole trajectories
+
 RELATIONS = {"trans": "trans_part", "rot": "angle_deg", "full": "full"}
 ALIGN_FLAGS = {"se3": ["-a"], "sim3": ["-as"], "origin": ["--align_origin"], "none": []}
 

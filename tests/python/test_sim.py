@@ -49,6 +49,7 @@ def inverse_depth_bilinear(depth: np.ndarray, u: np.ndarray, v: np.ndarray) -> t
     return 1.0 / value, planar
 
 
+@pytest.mark.slow
 def test_static_pixels_reproject_onto_the_same_surface(ideal):
     camera = CAMERAS["tum"]
     names = sorted(p.stem for p in (ideal / "rgb").glob("*.png"))
@@ -87,6 +88,7 @@ def test_static_pixels_reproject_onto_the_same_surface(ideal):
     assert np.median(np.abs(seen - source)) < 0.03  # same surface colour (texture mip level aside)
 
 
+@pytest.mark.slow
 def test_depth_png_holds_the_rendered_depth(ideal):
     scene = load_scene()
     camera = CAMERAS["tum"]
@@ -173,6 +175,7 @@ def file_hashes(folder: Path) -> dict[str, str]:
     }
 
 
+@pytest.mark.slow
 def test_same_seed_same_files_and_scenarios_share_route_and_time(tmp_path):
     a, b, c, d = (tmp_path / n for n in "abcd")
     generate(SimRequest(a, "dynamic", "reference", frames=3, seed=4, jobs=1))
