@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from stillpoint.cli import doctor, main
+from stillpoint.cli import doctor, main, masks
 from stillpoint.errors import StillpointError
 from stillpoint.paths import BINARY_ENV, slam_binary
 
@@ -114,6 +114,6 @@ def test_every_cli_module_has_the_one_entry_point_signature():
         parameters = list(inspect.signature(module.main).parameters)
         assert len(parameters) == 1, module.__name__
     with pytest.raises(SystemExit) as exited:
-        main.SUBCOMMANDS[-1].main(["score", "--help"])  # masks score, through its module's main(argv)
+        masks.main(["score", "--help"])  # `masks score` through its module's main(argv)
     assert exited.value.code == 0
 
