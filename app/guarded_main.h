@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include <charconv>
 #include <exception>
 #include <iostream>
 #include <string>
@@ -29,6 +30,22 @@ inline void add_log_level_option(CLI::App& app, std::string& level) {
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "off"}));
 }
 inline void set_log_level(const std::string& level) { spdlog::set_level(spdlog::level::from_str(level)); }
+
+// A whole number of at least `minimum`, with a message that says so (CLI11's PositiveNumber names
+// the range of a double instead).
+inline CLI::Validator at_least(long long minimum) {
+  return CLI::Validator(
+      [minimum](std::string& text) -> std::string {
+        long long value = 0;
+        const char* end = text.data() + text.size();
+        const auto [stop, error] = std::from_chars(text.data(), end, value);
+        if (error != std::errc() || stop != end || value < minimum) {
+          return "expected a whole number >= " + std::to_string(minimum) + ", got '" + text + "'";
+        }
+        return {};
+      },
+      "INT>=" + std::to_string(minimum));
+}
 
 template <class Run>
 int guarded_main(const std::string& program, CLI::App& app, int argc, char** argv, Run&& run) {

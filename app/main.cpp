@@ -42,8 +42,7 @@ struct Arguments {
   bool realtime = false;
   bool save_masks = false;
   int threads = 0;
-  std::size_t max_frames = SIZE_MAX;
-  std::size_t start_frame = 0;
+  sp::FrameSelection frames;
   bool dry_run = false;
   bool print_config = false;
   std::string log_level = "info";
@@ -65,9 +64,12 @@ void add_options(CLI::App& app, Arguments& args) {
   app.add_flag("--save-masks", args.save_masks, "write each frame's exclusion mask to <out>/masks/");
   app.add_option("--threads", args.threads,
                  "threads of OpenCV's parallel loops (ORB levels, DNN layers); 0: OpenCV's default (all cores)")
-      ->check(CLI::NonNegativeNumber);
-  app.add_option("--max-frames", args.max_frames, "process at most N frames")->check(CLI::PositiveNumber);
-  app.add_option("--start-frame", args.start_frame, "skip the first N frames");
+      ->check(sp::app::at_least(0));
+  app.add_option("--max-frames", args.frames.max_frames, "process at most N frames")->check(sp::app::at_least(1));
+  app.add_option("--start-frame", args.frames.start, "skip the first N frames")->check(sp::app::at_least(0));
+  app.add_option("--stride", args.frames.stride,
+                 "use every Nth frame from the start frame (stamps kept): faster motion from the same sequence")
+      ->check(sp::app::at_least(1));
   app.add_flag("--dry-run", args.dry_run, "validate the config and every dataset frame, print a summary");
   app.add_flag("--print-config", args.print_config, "print the resolved configuration as YAML");
   sp::app::add_log_level_option(app, args.log_level);
@@ -86,8 +88,7 @@ int run(const Arguments& args) {
   }
   sp::DatasetCheckOptions check_options;
   check_options.association_file = args.association;
-  check_options.start_frame = args.start_frame;
-  check_options.max_frames = args.max_frames;
+  check_options.frames = args.frames;
   if (!args.dry_run) {
     sp::RunOptions run_options;
     run_options.out = args.out;
@@ -95,8 +96,7 @@ int run(const Arguments& args) {
     run_options.sequential = args.sequential;
     run_options.realtime = args.realtime;
     run_options.save_masks = args.save_masks;
-    run_options.start_frame = args.start_frame;
-    run_options.max_frames = args.max_frames;
+    run_options.frames = args.frames;
     run_options.version = STILLPOINT_VERSION;
     run_options.config_text = sp::config_to_yaml(config);
     run_options.interrupt = &interrupt_requested;

@@ -53,11 +53,11 @@ int main(int argc, char** argv) {  // NOLINT(bugprone-exception-escape)
   CLI::Option* dataset =
       app.add_option("--dataset", args.dataset, "dataset folder, segmented the way a --sequential SLAM run sees it");
   app.add_option("--out", args.out, "output folder (masks/ and segmentation.json)")->required();
-  app.add_option("--max-frames", args.max_frames, "dataset: at most N frames")->check(CLI::PositiveNumber);
+  app.add_option("--max-frames", args.max_frames, "dataset: at most N frames")->check(sp::app::at_least(1));
   app.add_flag("--dump-outputs", args.dump_outputs, "images: also write the raw network outputs as .npy (raw/)")
       ->excludes(dataset);
   app.add_option("--repeat", args.repeat, "images: segment each this many times (timing)")
-      ->check(CLI::PositiveNumber)
+      ->check(sp::app::at_least(1))
       ->excludes(dataset);
   sp::app::add_log_level_option(app, args.log_level);
   return sp::app::guarded_main("stillpoint-segment", app, argc, argv, [&] { return run(args); });

@@ -75,21 +75,25 @@ Frame FrameSource::load(std::size_t i) const {
   return frame;
 }
 
-FrameReader::FrameReader(const FrameSource& source, BadFramePolicy policy, std::size_t start, std::size_t max_frames)
+FrameReader::FrameReader(const FrameSource& source, BadFramePolicy policy, FrameSelection selection)
     : source_(source),
       policy_(policy),
-      next_(std::min(start, source.size())),
-      end_(max_frames >= source.size() - next_ ? source.size() : next_ + max_frames) {
-  if (start >= source.size()) {
-    throw DatasetError("start frame " + std::to_string(start) + " is past the end of " + source.index().root.string() +
-                       ": it has " + std::to_string(source.size()) + " frames (0 to " +
+      next_(selection.start),
+      stride_(selection.stride),
+      remaining_(selection.max_frames) {
+  if (selection.stride == 0) throw DatasetError("frame stride must be at least 1, got 0");
+  if (selection.start >= source.size()) {
+    throw DatasetError("start frame " + std::to_string(selection.start) + " is past the end of " +
+                       source.index().root.string() + ": it has " + std::to_string(source.size()) + " frames (0 to " +
                        std::to_string(source.size() - 1) + ")");
   }
 }
 
 std::optional<Frame> FrameReader::next() {
-  while (next_ < end_) {
-    const std::size_t i = next_++;
+  while (remaining_ > 0 && next_ < source_.size()) {
+    const std::size_t i = next_;
+    next_ = stride_ > source_.size() - i ? source_.size() : i + stride_;
+    --remaining_;
     try {
       return source_.load(i);
     } catch (const DatasetError& e) {

@@ -39,11 +39,21 @@ class FrameSource {
   mutable cv::Size expected_size_;
 };
 
-// Walks frames [start, start + max_frames) in order, applying the bad-frame policy.
+// Which frames of a dataset a run reads: start, start + stride, start + 2 stride, ... at most
+// max_frames of them. A stride above 1 is how fast motion is simulated from a recorded sequence
+// (papers' "every Nth frame"): the frames keep their own stamps, so a paced run delivers them at
+// 1/stride of the recorded rate.
+struct FrameSelection {
+  std::size_t start = 0;
+  std::size_t max_frames = SIZE_MAX;
+  std::size_t stride = 1;
+};
+
+// Walks the selected frames in order, applying the bad-frame policy (a bad frame is skipped, not
+// replaced: the next frame read is still the next one of the stride).
 class FrameReader {
  public:
-  FrameReader(const FrameSource& source, BadFramePolicy policy, std::size_t start = 0,
-              std::size_t max_frames = SIZE_MAX);
+  FrameReader(const FrameSource& source, BadFramePolicy policy, FrameSelection selection = {});
   // The next good frame, or nullopt at the end. Under `stop`, throws on the first bad frame.
   std::optional<Frame> next();
   const std::vector<std::string>& skipped() const { return skipped_; }
@@ -52,7 +62,8 @@ class FrameReader {
   const FrameSource& source_;
   BadFramePolicy policy_;
   std::size_t next_;
-  std::size_t end_;
+  std::size_t stride_;
+  std::size_t remaining_;
   std::vector<std::string> skipped_;
 };
 

@@ -72,16 +72,20 @@ std::string one_per_line(const std::vector<ordered_json>& items) {
   return out + (items.empty() ? "]" : "\n  ]");
 }
 
+// max_frames is null when the run was given every frame from the start on.
+ordered_json selection_json(const FrameSelection& selection) {
+  return {{"start_frame", selection.start},
+          {"stride", selection.stride},
+          {"max_frames", selection.max_frames == SIZE_MAX ? ordered_json() : ordered_json(selection.max_frames)}};
+}
+
 }  // namespace
 
 std::string run_record_json(const RunRecord& record) {
-  const ordered_json head{{"format", "stillpoint-run"},
-                          {"version", record.version},
-                          {"mode", record.mode},
-                          {"complete", record.complete},
-                          {"reason", record.reason},
-                          {"config", record.config_text},
-                          {"summary", summary_json(record.summary)},
+  const ordered_json head{{"format", "stillpoint-run"},   {"version", record.version},
+                          {"mode", record.mode},          {"selection", selection_json(record.selection)},
+                          {"complete", record.complete},  {"reason", record.reason},
+                          {"config", record.config_text}, {"summary", summary_json(record.summary)},
                           {"skipped", record.skipped}};
   std::string out = "{";
   for (const auto& [key, value] : head.items()) out += "\n  " + ordered_json(key).dump() + ": " + value.dump() + ",";

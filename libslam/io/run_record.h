@@ -16,6 +16,7 @@
 #include <opencv2/core.hpp>
 
 #include "core/timestamp.h"
+#include "io/frame_source.h"
 
 namespace sp {
 
@@ -55,8 +56,9 @@ struct RunRecordSummary {
 
 struct RunRecord {
   std::string version;
-  std::string mode;         // sequential or threaded
-  std::string config_text;  // the resolved configuration (YAML)
+  std::string mode;          // sequential or threaded
+  FrameSelection selection;  // the frames of the dataset the run was given
+  std::string config_text;   // the resolved configuration (YAML)
   bool complete = true;
   std::string reason;  // why the run ended early (complete == false)
   RunRecordSummary summary;

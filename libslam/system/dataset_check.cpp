@@ -85,7 +85,7 @@ DatasetSummary check_dataset(const SlamConfig& config, const std::filesystem::pa
   summary.duration_seconds = source.duration_seconds();
   summary.width = config.camera.width;
   summary.height = config.camera.height;
-  FrameReader reader(source, config.dataset.on_bad_frame, options.start_frame, options.max_frames);
+  FrameReader reader(source, config.dataset.on_bad_frame, options.frames);
   while (reader.next()) ++summary.frames_checked;
   summary.frames_bad = reader.skipped().size();
   summary.problems.insert(summary.problems.end(), reader.skipped().begin(), reader.skipped().end());

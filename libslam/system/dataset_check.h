@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "io/dataset_index.h"
+#include "io/frame_source.h"
 #include "system/config.h"
 
 namespace sp {
@@ -31,8 +32,7 @@ struct DatasetSummary {
 
 struct DatasetCheckOptions {
   std::filesystem::path association_file;  // TUM only; empty: associate by time
-  std::size_t start_frame = 0;
-  std::size_t max_frames = SIZE_MAX;
+  FrameSelection frames;
 };
 
 // Indexes a dataset the way the config says and checks that its sensor is the camera's; the one

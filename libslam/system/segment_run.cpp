@@ -120,7 +120,7 @@ std::vector<SegmentedFrame> segment_dataset(const SlamConfig& config, const Segm
   std::optional<StereoRig> rig;
   if (config.camera.type == SensorType::Stereo) rig.emplace(config.camera);
   DynamicMasker masker(config.dynamic, false);
-  FrameReader reader(source, config.dataset.on_bad_frame, 0, options.max_frames);
+  FrameReader reader(source, config.dataset.on_bad_frame, {0, options.max_frames, 1});
   std::vector<SegmentedFrame> entries;
   while (auto frame = reader.next()) {
     const cv::Mat image = rig ? rig->rectify_left(frame->image) : frame->image;

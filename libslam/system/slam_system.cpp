@@ -68,7 +68,7 @@ class SlamPipeline {
       : options_(options),
         source_(open_dataset(config, dataset, options.association_file),
                 cv::Size(config.camera.width, config.camera.height)),
-        reader_(source_, config.dataset.on_bad_frame, options.start_frame, options.max_frames),
+        reader_(source_, config.dataset.on_bad_frame, options.frames),
         geometry_(make_run_geometry(config)),
         extractor_(config.orb, geometry_.camera),
         masker_(make_dynamic_masker(config.dynamic, !options.sequential)),
@@ -160,6 +160,7 @@ RunRecord SlamPipeline::record(const RunSummary& summary) const {
   RunRecord record;
   record.version = options_.version;
   record.mode = options_.sequential ? "sequential" : "threaded";
+  record.selection = options_.frames;
   record.config_text = options_.config_text;
   record.complete = summary.complete;
   record.reason = summary.reason;

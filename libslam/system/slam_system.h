@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <string>
 
+#include "io/frame_source.h"
 #include "system/config.h"
 
 namespace sp {
@@ -28,9 +29,8 @@ struct RunOptions {
   bool sequential = false;
   bool realtime = false;    // deliver frames at the pace of their timestamps, like a live camera
   bool save_masks = false;  // write each frame's exclusion mask to <out>/masks/<image stem>.png
-  std::size_t start_frame = 0;
-  std::size_t max_frames = SIZE_MAX;
-  bool progress = true;  // a progress line (info log) every few frames
+  FrameSelection frames;    // which frames of the dataset are read (start, count, stride)
+  bool progress = true;     // a progress line (info log) every few frames
   std::string version = "unknown";
   std::string config_text;  // the resolved configuration, recorded in run.json
   // Raised (e.g. by a SIGINT handler) to end the run after the current frame; outputs are written

@@ -33,6 +33,7 @@ def main() -> int:
     parser.add_argument("--sequential", action="store_true")
     parser.add_argument("--set", action="append", default=[])
     parser.add_argument("--start-frame", type=int, default=0)
+    parser.add_argument("--stride", type=int, default=1)
     args = parser.parse_args()
     settings = dict(item.split("=", 1) for item in args.set)
     if settings.get("stand_in.fail") == "true":
@@ -43,7 +44,7 @@ def main() -> int:
     rng = np.random.default_rng(int(os.environ.get("STILLPOINT_REPEAT", "0")) + 1000 * args.start_frame)
     gt = read_trajectory(find_groundtruth(args.dataset), allow_duplicates=True)
     lines, frames = [], []
-    for index, stamp in enumerate(frame_timestamps(args.dataset)[args.start_frame :]):
+    for index, stamp in enumerate(frame_timestamps(args.dataset)[args.start_frame :: args.stride]):
         started = time.perf_counter()
         nearest = int(np.argmin(np.abs(gt.timestamps - stamp)))
         if index >= lose_after or abs(gt.timestamps[nearest] - stamp) > MAX_DIFF:

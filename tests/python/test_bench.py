@@ -187,3 +187,40 @@ def test_a_start_frame_sweep_gives_a_spread_to_deterministic_runs(tmp_path):
     bad.write_text(matrix.read_text().replace("start_frames: [0, 5, 10]", "start_frames: [0, 0]"))
     with pytest.raises(StillpointError, match="start_frames"):
         load_matrix(bad)
+
+
+@pytest.mark.slow
+def test_strides_make_cells_of_their_own_and_coverage_counts_the_strided_frames(tmp_path):
+    matrix = write_matrix(tmp_path, "  - name: noisy\n    set: {stand_in.noise: 0.05}\n", repeats=1)
+    matrix.write_text(matrix.read_text().replace("repeats: 1\n", "repeats: 1\nstrides: [1, 3]\n"))
+    out = tmp_path / "result"
+    assert bench.run_bench(matrix, out, jobs=1) == 0
+    cells = {c["configuration"]: c for c in json.loads((out / "report.json").read_text())["cells"]}
+    assert set(cells) == {"noisy-stride1", "noisy-stride3"}
+    status = json.loads((out / "runs" / "fixture" / "noisy-stride3" / "00" / "status.json").read_text())
+    assert "--stride 3" in " ".join(status["command"])
+    plain = json.loads((out / "runs" / "fixture" / "noisy-stride1" / "00" / "status.json").read_text())
+    assert "--stride" not in plain["command"]
+    metrics = json.loads((out / "runs" / "fixture" / "noisy-stride3" / "00" / "metrics.json").read_text())
+    assert metrics["stride"] == 3
+    assert metrics["coverage"]["reference_frames"] == 14  # 40 frames, every 3rd
+    assert metrics["coverage"]["fraction"] == 1.0
+
+
+def test_stride_errors_name_the_key_and_the_value(tmp_path):
+    matrix = write_matrix(tmp_path, "  - name: a\n    stride: 0\n", repeats=1)
+    with pytest.raises(
+        StillpointError, match=r"configurations\[0\]\.stride: expected a whole number >= 1, got 0"
+    ):
+        load_matrix(matrix)
+    matrix = write_matrix(tmp_path / "two", "  - name: a\n    stride: 2\n", repeats=1)
+    assert load_matrix(matrix).configurations[0].stride == 2
+    with pytest.raises(StillpointError, match="the matrix sets strides itself"):
+        bench.run_bench(matrix, tmp_path / "out", stride=3)
+    with pytest.raises(StillpointError, match="--stride must be >= 1"):
+        bench.run_bench(
+            write_matrix(tmp_path / "one", "  - name: a\n", repeats=1), tmp_path / "out", stride=0
+        )
+    matrix.write_text(matrix.read_text().replace("repeats: 1\n", "repeats: 1\nstrides: [1, 1]\n"))
+    with pytest.raises(StillpointError, match="strides: expected a list of different whole numbers"):
+        load_matrix(matrix)

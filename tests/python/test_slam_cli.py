@@ -137,6 +137,8 @@ def test_wrong_sensor_and_corrupt_frame(binary, tmp_path: Path):
 def test_usage_errors_exit_two(binary):
     assert run_binary(binary, "--dry-run").returncode == 2
     assert run_binary(binary, "--config", "configs/tum_fr1.yaml", "--max-frames", "0").returncode == 2
+    stride = run_binary(binary, "--config", "configs/tum_fr1.yaml", "--stride", "0")
+    assert stride.returncode == 2 and "--stride: expected a whole number >= 1, got '0'" in stride.stderr
 
 
 # ---- runs as users run them: full sequences, interruptions, bad input -------------------------
@@ -245,6 +247,25 @@ def test_a_bad_frame_mid_run_stops_with_outputs_or_is_skipped_with_a_warning(bin
     assert (
         run["complete"] is True and run["summary"]["skipped_frames"] == 1 and broken.name in run["skipped"][0]
     )
+
+
+@pytest.mark.slow
+def test_a_stride_run_reads_every_nth_frame_and_records_the_selection(binary, sim_tum, tmp_path: Path):
+    result = slam_run(
+        binary, sim_tum, tmp_path / "out", "--sequential", "--stride", "3", "--start-frame", "1"
+    )
+    assert result.returncode == 0, result.stderr
+    run = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert run["selection"] == {"start_frame": 1, "stride": 3, "max_frames": None}
+    assert [f["index"] for f in run["frames"]] == list(range(1, 40, 3))
+    stamps = [
+        float(line.split()[0])
+        for line in (tmp_path / "out" / "CameraTrajectory.txt").read_text().splitlines()
+    ]
+    listed = [
+        float(line.split()[0]) for line in (sim_tum / "rgb.txt").read_text().splitlines() if line[0] != "#"
+    ]
+    assert stamps == pytest.approx(listed[1::3], abs=1e-6)
 
 
 @pytest.mark.slow

@@ -194,6 +194,33 @@ TEST(Dataset, CorruptWrongSizeAndEightBitDepthNeverReachTheCaller) {
   EXPECT_EQ(skip.skipped().size(), 3u);
 }
 
+TEST(Dataset, StrideReadsEveryNthFrameWithItsOwnStampAndSkipsBadOnesInPlace) {
+  TempDir dir;
+  write_tum_fixture(dir.path(), 10);
+  const FrameSource source(index_dataset(dir.path(), IndexOptions{}), cv::Size(kFixtureWidth, kFixtureHeight));
+  const auto indices = [&](FrameSelection selection, BadFramePolicy policy = BadFramePolicy::Stop) {
+    FrameReader reader(source, policy, selection);
+    std::vector<std::size_t> read;
+    while (const auto frame = reader.next()) {
+      EXPECT_EQ(frame->stamp, source.index().frames[frame->index].stamp);
+      read.push_back(frame->index);
+    }
+    return read;
+  };
+  EXPECT_EQ(indices({0, SIZE_MAX, 3}), (std::vector<std::size_t>{0, 3, 6, 9}));
+  EXPECT_EQ(indices({1, SIZE_MAX, 4}), (std::vector<std::size_t>{1, 5, 9}));
+  EXPECT_EQ(indices({2, 2, 3}), (std::vector<std::size_t>{2, 5}));
+  EXPECT_EQ(indices({0, SIZE_MAX, 100}), (std::vector<std::size_t>{0}));
+  EXPECT_EQ(indices({0, SIZE_MAX, SIZE_MAX}), (std::vector<std::size_t>{0}));
+  EXPECT_NE(error_of([&] {
+              FrameReader(source, BadFramePolicy::Stop, {0, SIZE_MAX, 0});
+            }).find("stride must be at least 1"),
+            std::string::npos);
+
+  std::ofstream(dir / ("rgb/" + stamp_text(3) + ".png")) << "not a png";
+  EXPECT_EQ(indices({0, SIZE_MAX, 3}, BadFramePolicy::Skip), (std::vector<std::size_t>{0, 6, 9}));
+}
+
 TEST(Dataset, StereoMissingRightImageAndMalformedLists) {
   TempDir dir;
   write_euroc_fixture(dir.path(), 3);

@@ -49,7 +49,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser.add_argument("--out", type=Path, help="output folder (default: bench-results/<matrix name>)")
     parser.add_argument("--jobs", type=int, default=1, help="runs at the same time (1)")
     parser.add_argument("--repeats", type=int, help="override the matrix's repeat count")
-    parser.set_defaults(handler=lambda args, extra: run_bench(args.matrix, args.out, args.jobs, args.repeats))
+    parser.add_argument(
+        "--stride",
+        type=int,
+        help="use every Nth frame of each sequence in every configuration (stillpoint-slam --stride)",
+    )
+    parser.set_defaults(
+        handler=lambda args, extra: run_bench(args.matrix, args.out, args.jobs, args.repeats, args.stride)
+    )
 
 
 def evaluate_run(spec: RunSpec, options: EvalOptions) -> dict[str, Any]:
@@ -68,10 +75,12 @@ def evaluate_run(spec: RunSpec, options: EvalOptions) -> dict[str, Any]:
         name=spec.sequence.name,
         label=spec.configuration.name,
         first_frame=spec.start_frame,
+        stride=spec.configuration.stride,
     )
     _, record = run_evaluation(request)
     record["repeat"] = spec.repeat
     record["start_frame"] = spec.start_frame
+    record["stride"] = spec.configuration.stride
     return record
 
 
@@ -148,8 +157,22 @@ def write_figures(cells: list[Cell], folder: Path) -> list[str]:
     return ["ape_rmse.png"]
 
 
-def run_bench(matrix_path: Path, out: Path | None = None, jobs: int = 1, repeats: int | None = None) -> int:
+def run_bench(
+    matrix_path: Path,
+    out: Path | None = None,
+    jobs: int = 1,
+    repeats: int | None = None,
+    stride: int | None = None,
+) -> int:
     matrix = load_matrix(matrix_path)
+    if stride is not None:
+        if stride < 1:
+            raise StillpointError(f"--stride must be >= 1, got {stride}")
+        if any(c.stride != 1 for c in matrix.configurations):
+            raise StillpointError(
+                f"{matrix_path}: the matrix sets strides itself; --stride would replace them"
+            )
+        matrix.configurations = [dataclasses.replace(c, stride=stride) for c in matrix.configurations]
     if repeats is not None:
         if repeats < 1:
             raise StillpointError(f"--repeats must be >= 1, got {repeats}")

@@ -8,6 +8,7 @@ failed or lost run is reported as such instead of dropping out of the medians si
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -49,6 +50,7 @@ class Configuration:
     overrides: list[str] = field(default_factory=list)
     mode: str = "sequential"  # sequential (deterministic), threaded, or realtime (threaded, paced by stamps)
     arguments: list[str] = field(default_factory=list)  # extra estimator arguments, e.g. [--threads, "1"]
+    stride: int = 1  # every Nth frame of each sequence (--stride): faster motion from the same frames
 
 
 @dataclass
@@ -86,6 +88,7 @@ MATRIX_KEYS = {
     "name",
     "repeats",
     "start_frames",
+    "strides",
     "estimator",
     "timeout_s",
     "eval",
@@ -93,7 +96,7 @@ MATRIX_KEYS = {
     "configurations",
 }
 SEQUENCE_KEYS = {"name", "dataset", "config", "groundtruth", "set", "reference_correction"}
-CONFIGURATION_KEYS = {"name", "set", "mode", "args"}
+CONFIGURATION_KEYS = {"name", "set", "mode", "args", "stride"}
 EVAL_KEYS = {"max_diff", "align", "n_to_align", "delta_frames", "delta_seconds", "reference_correction"}
 MODES = {"sequential": ["--sequential"], "threaded": [], "realtime": ["--realtime"]}
 
@@ -128,6 +131,30 @@ def _path(base: Path, value: Any, where: str, problems: list[str], must_exist: b
     if must_exist and not path.exists():
         problems.append(f"{where}: {path} does not exist")
     return path
+
+
+def _stride(value: Any, where: str, problems: list[str]) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        problems.append(f"{where}: expected a whole number >= 1, got {value!r}")
+        return 1
+    return value
+
+
+def with_strides(
+    configurations: list[Configuration], strides: list[int], problems: list[str]
+) -> list[Configuration]:
+    """`strides: [1, 2, 3]`: every configuration once per stride, named `<name>-stride<N>` (a stride
+    is an experiment of its own, a cell of the report, not a source of spread)."""
+    for configuration in configurations:
+        if configuration.stride != 1:
+            problems.append(
+                f"configuration '{configuration.name}' has a stride of its own and the matrix has strides"
+            )
+    return [
+        dataclasses.replace(configuration, name=f"{configuration.name}-stride{stride}", stride=stride)
+        for configuration in configurations
+        for stride in strides
+    ]
 
 
 def load_matrix(path: Path) -> Matrix:
@@ -200,8 +227,17 @@ def load_matrix(path: Path) -> Matrix:
                 _overrides(entry.get("set"), where, problems),
                 mode,
                 [str(a) for a in arguments],
+                _stride(entry.get("stride", 1), f"{where}.stride", problems),
             )
         )
+    if "strides" in data:
+        strides = data["strides"]
+        if not isinstance(strides, list) or not strides or len(set(map(str, strides))) != len(strides):
+            problems.append(f"strides: expected a list of different whole numbers >= 1, got {strides!r}")
+        else:
+            configurations = with_strides(
+                configurations, [_stride(s, "strides", problems) for s in strides], problems
+            )
     if not sequences and not any(p.startswith("sequences") for p in problems):
         problems.append("sequences: at least one sequence is needed")
     for kind, items in (("sequence", sequences), ("configuration", configurations)):
@@ -302,6 +338,7 @@ def estimator_command(matrix: Matrix, spec: RunSpec, binary: Path) -> list[str]:
         *MODES.get(spec.configuration.mode, ["--sequential"]),
         *spec.configuration.arguments,
         *(["--start-frame", str(spec.start_frame)] if spec.start_frame else []),
+        *(["--stride", str(spec.configuration.stride)] if spec.configuration.stride != 1 else []),
     ]
     for override in [*spec.sequence.overrides, *spec.configuration.overrides]:
         command += ["--set", override]

@@ -30,6 +30,7 @@ class EvalRequest:
     plots: bool = True
     allow_duplicates: bool = True
     first_frame: int = 0  # coverage counts the frames from this one (a run with --start-frame)
+    stride: int = 1  # ... and every Nth of them (a run with --stride)
 
 
 def write_plots(evaluation: Evaluation, folder: Path) -> list[str]:
@@ -79,7 +80,7 @@ def run_evaluation(request: EvalRequest) -> tuple[Evaluation, dict]:
     estimate = read_trajectory(request.estimate, request.est_format, request.allow_duplicates)
     frames: np.ndarray | None = frame_timestamps(request.frames) if request.frames else None
     if frames is not None:
-        frames = frames[request.first_frame :]
+        frames = frames[request.first_frame :: request.stride]
     evaluation = evaluate(reference, estimate, request.options, frames)
     record = {
         "format": METRICS_FORMAT,
