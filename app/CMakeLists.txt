@@ -6,3 +6,7 @@ stillpoint_apply_defaults(stillpoint-slam)
 add_executable(stillpoint-segment segment_main.cpp)
 target_link_libraries(stillpoint-segment PRIVATE stillpoint::system CLI11::CLI11 spdlog::spdlog)
 stillpoint_apply_defaults(stillpoint-segment)
+
+add_executable(stillpoint-vocab vocab_main.cpp)
+target_link_libraries(stillpoint-vocab PRIVATE stillpoint::system stillpoint::place CLI11::CLI11 spdlog::spdlog)
+stillpoint_apply_defaults(stillpoint-vocab)

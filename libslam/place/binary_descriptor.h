@@ -6,6 +6,16 @@
 #include <cstdint>
 #include <cstring>
 
+// Marks a function that is almost all popcounts: on x86-64 it is compiled twice, with and without
+// the POPCNT instruction, and the loader picks the one the CPU runs (GCC/Clang function
+// multiversioning). The default build targets plain x86-64, where a popcount is a dozen
+// instructions; measured 5x faster vocabulary lookups (docs/BENCHMARKS.md, "Place recognition").
+#if defined(__x86_64__) && defined(__linux__)
+#define SP_POPCOUNT_CLONES __attribute__((target_clones("popcnt", "default")))
+#else
+#define SP_POPCOUNT_CLONES
+#endif
+
 namespace sp {
 
 inline constexpr int kDescriptorBytes = 32;

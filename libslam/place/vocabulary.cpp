@@ -131,7 +131,7 @@ void Vocabulary::index_tree() {
   }
 }
 
-WordLookup Vocabulary::lookup(const PackedDescriptor& descriptor, int levels_up) const {
+SP_POPCOUNT_CLONES WordLookup Vocabulary::lookup(const PackedDescriptor& descriptor, int levels_up) const {
   const int target_depth = std::max(0, levels_ - levels_up);
   NodeId node = 0;
   NodeId at_level = 0;

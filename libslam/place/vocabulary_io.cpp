@@ -109,7 +109,9 @@ const char* dbow2_scoring_name(int value) {
 TextHeader read_text_header(TextCursor& cursor) {
   if (!cursor.next_line()) cursor.fail("empty file: expected a DBoW2 vocabulary (first line `k L scoring weighting`)");
   TextHeader header;
-  header.branching = cursor.number<int>("the branching factor k (first field of `k L scoring weighting`)");
+  header.branching = cursor.number<int>(
+      "a vocabulary: neither a Stillpoint binary one (no SPVOCAB magic) nor DBoW2 text (its first line is "
+      "`k L scoring weighting`)");
   header.levels = cursor.number<int>("the depth L");
   const int scoring = cursor.number<int>("the scoring type");
   const int weighting = cursor.number<int>("the weighting type");

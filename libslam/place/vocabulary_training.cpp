@@ -94,7 +94,7 @@ std::vector<PackedDescriptor> seed_centres(const std::vector<PackedDescriptor>& 
   return centres;
 }
 
-std::size_t nearest_centre(const PackedDescriptor& d, const std::vector<PackedDescriptor>& centres) {
+SP_POPCOUNT_CLONES std::size_t nearest_centre(const PackedDescriptor& d, const std::vector<PackedDescriptor>& centres) {
   std::size_t best = 0;
   int best_distance = hamming_distance(d, centres[0]);
   for (std::size_t c = 1; c < centres.size(); ++c) {

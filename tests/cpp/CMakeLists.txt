@@ -26,6 +26,11 @@ if(STILLPOINT_BUILD_BENCHMARKS)
     STILLPOINT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   set_target_properties(bench_feature PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
   stillpoint_apply_defaults(bench_feature)
+
+  add_executable(bench_place bench/place_bench.cpp)
+  target_link_libraries(bench_place PRIVATE stillpoint::place benchmark::benchmark)
+  set_target_properties(bench_place PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tests)
+  stillpoint_apply_defaults(bench_place)
 endif()
 
 stillpoint_add_test(optim optim_test SOURCES optim/optim_test.cpp DEPS stillpoint::optim)

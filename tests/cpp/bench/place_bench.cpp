@@ -1,0 +1,104 @@
+// Vocabulary benchmarks: loading a full-size (k = 10, L = 6: 10^6 words, like ORBvoc.txt) vocabulary
+// in both formats, and the per-frame work (1000 descriptors -> BowVector + direct index; one score).
+//   build/tests/bench_place [--benchmark_repetitions=3]
+// The vocabulary is a random tree of the full shape (load time depends on the shape, not on what
+// the centres are), written to a temporary folder once per run.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <random>
+
+#include "place/vocabulary_io.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+constexpr int kBranching = 10;
+constexpr int kLevels = 6;
+constexpr int kFrameFeatures = 1000;
+
+sp::PackedDescriptor random_descriptor(std::mt19937_64& rng) { return {rng(), rng(), rng(), rng()}; }
+
+sp::Vocabulary full_tree() {
+  std::mt19937_64 rng(1);
+  std::vector<sp::VocabularyNode> nodes(1);
+  std::vector<sp::NodeId> level{0};
+  for (int depth = 1; depth <= kLevels; ++depth) {
+    std::vector<sp::NodeId> next;
+    for (sp::NodeId parent : level) {
+      for (int c = 0; c < kBranching; ++c) {
+        next.push_back(static_cast<sp::NodeId>(nodes.size()));
+        nodes.push_back(
+            {parent, depth == kLevels, random_descriptor(rng), depth == kLevels ? 1.0 + (rng() % 1000) / 100.0 : 0.0});
+      }
+    }
+    level = std::move(next);
+  }
+  return sp::Vocabulary(kBranching, kLevels, sp::Weighting::TfIdf, sp::Scoring::L1, std::move(nodes));
+}
+
+struct Files {
+  fs::path folder = fs::temp_directory_path() / "stillpoint_bench_place";
+  fs::path binary = folder / "full.spvoc";
+  fs::path text = folder / "full.txt";
+  Files() {
+    fs::create_directories(folder);
+    const sp::Vocabulary vocabulary = full_tree();
+    sp::write_vocabulary_binary(vocabulary, binary);
+    sp::write_dbow2_text(vocabulary, text);
+  }
+  ~Files() {
+    std::error_code ignored;
+    fs::remove_all(folder, ignored);
+  }
+};
+
+const Files& files() {
+  static const Files instance;
+  return instance;
+}
+
+cv::Mat frame_descriptors() {
+  std::mt19937_64 rng(2);
+  cv::Mat out(kFrameFeatures, sp::kDescriptorBytes, CV_8UC1);
+  for (int r = 0; r < out.rows; ++r) {
+    for (int c = 0; c < out.cols; ++c) out.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>(rng());
+  }
+  return out;
+}
+
+void BM_LoadBinary1MWords(benchmark::State& state) {
+  const fs::path path = files().binary;
+  for (auto _ : state) benchmark::DoNotOptimize(sp::read_vocabulary_binary(path).word_count());
+  state.counters["MB"] = static_cast<double>(fs::file_size(path)) / 1e6;
+}
+BENCHMARK(BM_LoadBinary1MWords)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+void BM_LoadDBoW2Text1MWords(benchmark::State& state) {
+  const fs::path path = files().text;
+  for (auto _ : state) benchmark::DoNotOptimize(sp::read_dbow2_text(path).word_count());
+  state.counters["MB"] = static_cast<double>(fs::file_size(path)) / 1e6;
+}
+BENCHMARK(BM_LoadDBoW2Text1MWords)->Unit(benchmark::kMillisecond)->Iterations(2);
+
+void BM_Transform1000Descriptors(benchmark::State& state) {
+  const sp::Vocabulary vocabulary = sp::read_vocabulary_binary(files().binary);
+  const cv::Mat descriptors = frame_descriptors();
+  for (auto _ : state) {
+    sp::FeatureVector features;
+    benchmark::DoNotOptimize(vocabulary.transform(descriptors, 4, features).size());
+  }
+}
+BENCHMARK(BM_Transform1000Descriptors)->Unit(benchmark::kMillisecond);
+
+void BM_ScoreL1(benchmark::State& state) {
+  const sp::Vocabulary vocabulary = sp::read_vocabulary_binary(files().binary);
+  const sp::BowVector a = vocabulary.transform(frame_descriptors());
+  const sp::BowVector b = vocabulary.transform(frame_descriptors().rowRange(0, 500));
+  for (auto _ : state) benchmark::DoNotOptimize(sp::score_l1(a, b));
+}
+BENCHMARK(BM_ScoreL1)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
