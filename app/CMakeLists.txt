@@ -8,5 +8,6 @@ target_link_libraries(stillpoint-segment PRIVATE stillpoint::system CLI11::CLI11
 stillpoint_apply_defaults(stillpoint-segment)
 
 add_executable(stillpoint-vocab vocab_main.cpp)
-target_link_libraries(stillpoint-vocab PRIVATE stillpoint::system stillpoint::place CLI11::CLI11 spdlog::spdlog)
+target_link_libraries(stillpoint-vocab PRIVATE stillpoint::system stillpoint::place CLI11::CLI11 spdlog::spdlog
+  nlohmann_json::nlohmann_json)
 stillpoint_apply_defaults(stillpoint-vocab)

@@ -116,7 +116,7 @@ int run(const Arguments& args) {
   }
   const sp::DatasetSummary summary = sp::check_dataset(config, args.dataset, check_options);
   for (const std::string& problem : summary.problems) spdlog::warn("skipped: {}", problem);
-  std::cout << sp::format_summary(summary) << sp::describe_masking(config.dynamic);
+  std::cout << sp::format_summary(summary) << sp::describe_masking(config.dynamic) << sp::describe_place(config.place);
   return 0;
 }
 

@@ -34,6 +34,12 @@ ordered_json frame_json(const FrameRecord& r) {
           {"matches", r.matches},
           {"inliers", r.inliers},
           {"keyframe", r.keyframe},
+          {"relocalised", r.relocalisation ? ordered_json{{"success", r.relocalisation->success},
+                                                          {"map", r.relocalisation->map},
+                                                          {"candidates", r.relocalisation->candidates},
+                                                          {"inliers", r.relocalisation->inliers},
+                                                          {"ms", r.relocalisation->ms}}
+                                           : ordered_json()},
           {"times_ms",
            {{"segment", r.segment_ms},
             {"mask", r.mask_ms},
@@ -59,10 +65,12 @@ ordered_json keyframe_json(const KeyframeRecord& k) {
 }
 
 ordered_json summary_json(const RunRecordSummary& s) {
-  return {
-      {"frames", s.frames},  {"tracked", s.tracked},   {"keyframes", s.keyframes}, {"points", s.points},
-      {"maps", s.maps},      {"main_map", s.main_map}, {"losses", s.losses},       {"skipped_frames", s.skipped_frames},
-      {"seconds", s.seconds}};
+  return {{"frames", s.frames},       {"tracked", s.tracked},
+          {"keyframes", s.keyframes}, {"points", s.points},
+          {"maps", s.maps},           {"main_map", s.main_map},
+          {"losses", s.losses},       {"skipped_frames", s.skipped_frames},
+          {"seconds", s.seconds},     {"relocalisations", s.relocalisations},
+          {"returns", s.returns},     {"lost_seconds", s.lost_seconds}};
 }
 
 // One line per frame and keyframe record, so the file reads (and diffs) line by line.
@@ -70,6 +78,12 @@ std::string one_per_line(const std::vector<ordered_json>& items) {
   std::string out = "[";
   for (std::size_t i = 0; i < items.size(); ++i) out += (i ? ",\n    " : "\n    ") + items[i].dump();
   return out + (items.empty() ? "]" : "\n  ]");
+}
+
+ordered_json links_json(const std::vector<MapLinkRecord>& links) {
+  ordered_json out = ordered_json::array();
+  for (const MapLinkRecord& link : links) out.push_back({{"from", link.from}, {"to", link.to}, {"frame", link.frame}});
+  return out;
 }
 
 // max_frames is null when the run was given every frame from the start on.
@@ -82,10 +96,15 @@ ordered_json selection_json(const FrameSelection& selection) {
 }  // namespace
 
 std::string run_record_json(const RunRecord& record) {
-  const ordered_json head{{"format", "stillpoint-run"},   {"version", record.version},
-                          {"mode", record.mode},          {"selection", selection_json(record.selection)},
-                          {"complete", record.complete},  {"reason", record.reason},
-                          {"config", record.config_text}, {"summary", summary_json(record.summary)},
+  const ordered_json head{{"format", "stillpoint-run"},
+                          {"version", record.version},
+                          {"mode", record.mode},
+                          {"selection", selection_json(record.selection)},
+                          {"complete", record.complete},
+                          {"reason", record.reason},
+                          {"config", record.config_text},
+                          {"summary", summary_json(record.summary)},
+                          {"map_links", links_json(record.links)},
                           {"skipped", record.skipped}};
   std::string out = "{";
   for (const auto& [key, value] : head.items()) out += "\n  " + ordered_json(key).dump() + ": " + value.dump() + ",";
@@ -94,6 +113,24 @@ std::string run_record_json(const RunRecord& record) {
   for (const KeyframeRecord& k : record.keyframes) keyframes.push_back(keyframe_json(k));
   out += "\n  \"frames\": " + one_per_line(frames) + ",\n  \"keyframes\": " + one_per_line(keyframes) + "\n}\n";
   return out;
+}
+
+double lost_seconds(const std::vector<FrameRecord>& frames) {
+  double total = 0.0;
+  std::optional<double> lost_since;  // stamp of the last tracked frame before a loss
+  std::optional<double> last_tracked;
+  for (const FrameRecord& frame : frames) {
+    const double t = frame.stamp.seconds();
+    if (frame.state == "OK") {
+      if (lost_since) total += t - *lost_since;
+      lost_since.reset();
+      last_tracked = t;
+    } else if (last_tracked && !lost_since) {
+      lost_since = last_tracked;
+    }
+  }
+  if (lost_since && !frames.empty()) total += frames.back().stamp.seconds() - *lost_since;
+  return total;
 }
 
 void write_run_record(const std::filesystem::path& path, const RunRecord& record) {

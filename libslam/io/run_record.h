@@ -9,6 +9,7 @@
 // partial output never looks complete.
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,15 @@
 namespace sp {
 
 // One tracked (or not) frame.
+// A relocalisation tried on a frame (tracking was lost, or a map started after a loss looked for
+// the older ones).
+struct RelocalisationRecord {
+  bool success = false;
+  std::size_t map = 0;  // where it succeeded (else the last map tried)
+  std::size_t candidates = 0, inliers = 0;
+  double ms = 0.0;
+};
+
 struct FrameRecord {
   std::size_t index = 0;
   Timestamp stamp;
@@ -33,6 +43,7 @@ struct FrameRecord {
   int mask_margin_px = 0;          // propagation margin of that mask
   std::size_t late_erased = 0;     // map points erased when a keyframe's own (late) segmentation arrived
   bool keyframe = false;
+  std::optional<RelocalisationRecord> relocalisation;  // null: none tried
   double segment_ms = 0;  // the segmentation that arrived at this frame (its own frame's when sync)
   double mask_ms = 0, extract_ms = 0, depth_ms = 0, track_ms = 0, map_ms = 0, total_ms = 0;
   double rss_mb = 0;  // resident memory after the frame
@@ -52,6 +63,14 @@ struct RunRecordSummary {
   std::size_t frames = 0, tracked = 0, keyframes = 0, points = 0, maps = 0, main_map = 0, losses = 0;
   std::size_t skipped_frames = 0;
   double seconds = 0.0;
+  std::size_t relocalisations = 0;  // successful ones
+  std::size_t returns = 0;          // relocalisations into an older map (a map started after a loss found its way back)
+  double lost_seconds = 0.0;        // time between losing track and tracking again (or the end), summed
+};
+
+// Tracking left map `from` for map `to` at frame `frame` (relocalised into an older map).
+struct MapLinkRecord {
+  std::size_t from = 0, to = 0, frame = 0;
 };
 
 struct RunRecord {
@@ -65,7 +84,12 @@ struct RunRecord {
   std::vector<std::string> skipped;  // "file: reason" of each frame skipped under on_bad_frame: skip
   std::vector<FrameRecord> frames;
   std::vector<KeyframeRecord> keyframes;
+  std::vector<MapLinkRecord> links;
 };
+
+// Seconds without tracking after it had started: from the last tracked frame before each loss to
+// the next tracked frame (or the last frame), summed.
+double lost_seconds(const std::vector<FrameRecord>& frames);
 
 // The run record as JSON text (what write_run_record writes).
 std::string run_record_json(const RunRecord& record);

@@ -82,7 +82,13 @@ bool YamlOptionsReader::parse(const YAML::Node& node, const char* key, ConfigPat
   const std::filesystem::path path(text);
   // A path in the file is relative to the file; one given on the command line (--set) is relative
   // to the working directory, as in every command-line tool.
-  const std::filesystem::path base = node.Tag() == kCommandLineTag ? std::filesystem::current_path() : base_dir_;
+  const std::string& tag = node.Tag();
+  const std::string command_line = kCommandLineTag;
+  std::filesystem::path base = base_dir_;
+  if (tag.compare(0, command_line.size(), command_line) == 0) {
+    base = tag.size() > command_line.size() + 1 ? std::filesystem::path(tag.substr(command_line.size() + 1))
+                                                : std::filesystem::current_path();
+  }
   out.value = text.empty() || path.is_absolute() ? path : (base / path).lexically_normal();
   return true;
 }
@@ -170,7 +176,7 @@ std::string YamlOptionsWriter::format(const std::vector<std::string>& values) {
   return out + "]";
 }
 
-void apply_overrides(YAML::Node& root, const std::vector<std::string>& overrides) {
+void apply_overrides(YAML::Node& root, const std::vector<std::string>& overrides, const std::filesystem::path& base) {
   for (const std::string& override_text : overrides) {
     const std::size_t equals = override_text.find('=');
     if (equals == std::string::npos || equals == 0) {
@@ -202,7 +208,8 @@ void apply_overrides(YAML::Node& root, const std::vector<std::string>& overrides
       }
       chain.push_back(next);
     }
-    value.SetTag(kCommandLineTag);
+    value.SetTag(base.empty() ? std::string(kCommandLineTag)
+                              : std::string(kCommandLineTag) + "|" + std::filesystem::absolute(base).string());
     chain.back()[parts.back()] = value;
   }
 }

@@ -175,15 +175,18 @@ YAML::Node load_yaml_file(const std::filesystem::path& path);
 
 // Applies "section.key=value" overrides to a loaded document (the value is parsed as YAML, so
 // `dynamic.classes=[person, chair]` and `dynamic.enabled=true` work). Throws ConfigError for an
-// override without '=' or whose path runs through a value that is not a section.
-void apply_overrides(YAML::Node& root, const std::vector<std::string>& overrides);
+// override without '=' or whose path runs through a value that is not a section. Relative paths
+// among the values resolve against `base`, or the working directory when it is empty.
+void apply_overrides(YAML::Node& root, const std::vector<std::string>& overrides,
+                     const std::filesystem::path& base = {});
 
 // Reads a whole options struct from a YAML file, with optional overrides (see apply_overrides).
 // All problems are collected and thrown together as one ConfigError that names the file.
 template <class Options>
-Options read_options_file(const std::filesystem::path& path, const std::vector<std::string>& overrides = {}) {
+Options read_options_file(const std::filesystem::path& path, const std::vector<std::string>& overrides = {},
+                          const std::filesystem::path& override_base = {}) {
   YAML::Node root = load_yaml_file(path);
-  apply_overrides(root, overrides);
+  apply_overrides(root, overrides, override_base);
   Issues issues;
   Options options;
   if (!root.IsMap()) {

@@ -10,6 +10,7 @@ Id Map::add_keyframe(KeyFrame keyframe) {
   keyframe.id = next_keyframe_++;
   if (keyframe.points.size() != keyframe.features.size()) keyframe.points.assign(keyframe.features.size(), kNoId);
   const Id id = keyframe.id;
+  if (!keyframe.bow.empty()) places_.add(id, keyframe.bow);
   keyframes_.emplace(id, std::move(keyframe));
   return id;
 }
@@ -33,6 +34,12 @@ const KeyFrame* Map::keyframe(Id id) const {
   const auto it = keyframes_.find(id);
   return it == keyframes_.end() ? nullptr : &it->second;
 }
+std::vector<PlaceCandidate> Map::place_candidates(const BowVector& bow, const PlaceQueryOptions& options,
+                                                  const KeyframeDatabase::Excluded& excluded) const {
+  return places_.query(
+      bow, [this](KeyframeId k, std::size_t count) { return best_covisible(k, count); }, options, excluded);
+}
+
 const MapPoint* Map::point(Id id) const {
   const auto it = points_.find(id);
   return it == points_.end() ? nullptr : &it->second;
@@ -133,6 +140,7 @@ void Map::update_connections(Id keyframe_id) {
 void Map::erase_keyframe(Id keyframe_id) {
   KeyFrame* k = keyframe(keyframe_id);
   if (!k) return;
+  places_.erase(keyframe_id);
   for (std::size_t i = 0; i < k->points.size(); ++i) {
     MapPoint* p = k->points[i] == kNoId ? nullptr : point(k->points[i]);
     if (!p) continue;

@@ -22,6 +22,7 @@
 #include "core/timestamp.h"
 #include "feature/measurements.h"
 #include "feature/orb_extractor.h"
+#include "place/keyframe_database.h"
 
 namespace sp {
 
@@ -56,6 +57,10 @@ struct KeyFrame {
   // Per keypoint: 1 when a segmentation of this keyframe's own frame, arriving after the keyframe
   // was made (async masking), put it on a dynamic object. Such keypoints never observe a point.
   std::vector<unsigned char> dynamic;
+  // Place recognition (with a vocabulary): the keyframe's words and its direct index. A keyframe
+  // with words is in its map's keyframe database.
+  BowVector bow;
+  FeatureVector words;
   Eigen::Vector3d centre() const { return T_cw.inverse().translation(); }
   bool is_dynamic(std::size_t keypoint) const { return keypoint < dynamic.size() && dynamic[keypoint] != 0; }
 };
@@ -88,19 +93,26 @@ class Map {
   const std::map<Id, MapPoint>& points() const { return points_; }
   // The `count` keyframes sharing most points with `id`, best first (ties by id).
   std::vector<Id> best_covisible(Id id, std::size_t count) const;
+  // The keyframes that look like the place `bow` shows (see place/keyframe_database.h), grouped
+  // over covisible keyframes; `excluded` may be empty.
+  std::vector<PlaceCandidate> place_candidates(const BowVector& bow, const PlaceQueryOptions& options,
+                                               const KeyframeDatabase::Excluded& excluded = {}) const;
+  std::size_t indexed_keyframes() const { return places_.size(); }
 
   std::shared_mutex& mutex() const { return mutex_; }
 
  private:
   std::map<Id, KeyFrame> keyframes_;
   std::map<Id, MapPoint> points_;
+  KeyframeDatabase places_;
   Id next_keyframe_ = 0;
   Id next_point_ = 0;
   mutable std::shared_mutex mutex_;
 };
 
-// Several maps, one active: when tracking is lost for good a new map starts, so a run never dies
-// on tracking loss (merging maps arrives with loop closing).
+// Several maps, one active: when tracking is lost for good and cannot relocalise, a new map starts,
+// so a run never dies on tracking loss; relocalising into an older map makes it the active one
+// again (merging maps arrives with loop closing).
 // The list of maps is guarded by the atlas's own mutex (tracking may start a map while local
 // mapping works on an older one); a Map's contents by the map's mutex. References to maps stay
 // valid: a deque never moves its elements.
@@ -109,7 +121,16 @@ class Atlas {
   Atlas() { maps_.emplace_back(); }
   Map& active() {
     std::lock_guard lock(mutex_);
-    return maps_.back();
+    return maps_[active_];
+  }
+  std::size_t active_index() const {
+    std::lock_guard lock(mutex_);
+    return active_;
+  }
+  // Tracking relocalised into an older map: it becomes the active one again.
+  void set_active(std::size_t index) {
+    std::lock_guard lock(mutex_);
+    active_ = index < maps_.size() ? index : active_;
   }
   Map& map(std::size_t index) {
     std::lock_guard lock(mutex_);
@@ -121,6 +142,7 @@ class Atlas {
   }
   Map& start_new_map() {
     std::lock_guard lock(mutex_);
+    active_ = maps_.size();
     return maps_.emplace_back();
   }
   // Only when no other thread runs (outputs, tests).
@@ -128,6 +150,7 @@ class Atlas {
 
  private:
   std::deque<Map> maps_;
+  std::size_t active_ = 0;
   mutable std::mutex mutex_;
 };
 

@@ -4,8 +4,9 @@
 
 namespace sp {
 
-SlamConfig load_config(const std::filesystem::path& path, const std::vector<std::string>& overrides) {
-  return read_options_file<SlamConfig>(path, overrides);
+SlamConfig load_config(const std::filesystem::path& path, const std::vector<std::string>& overrides,
+                       const std::filesystem::path& override_base) {
+  return read_options_file<SlamConfig>(path, overrides, override_base);
 }
 
 namespace {

@@ -11,6 +11,7 @@
 #include "feature/orb_options.h"
 #include "io/dataset_options.h"
 #include "mapping/mapping_options.h"
+#include "place/place_options.h"
 #include "tracking/tracking_options.h"
 
 namespace sp {
@@ -22,6 +23,7 @@ struct SlamConfig {
   DynamicOptions dynamic;
   TrackingOptions tracking;
   MappingOptions mapping;
+  PlaceOptions place;
 
   template <class V>
   void visit(V& v) {
@@ -31,13 +33,16 @@ struct SlamConfig {
     v.section("dynamic", dynamic, "masking of dynamic objects");
     v.section("tracking", tracking, "frame tracking and keyframe decisions");
     v.section("mapping", mapping, "local mapping: culling, triangulation, local BA");
+    v.section("place", place, "place recognition: vocabulary, keyframe database, relocalisation");
   }
   void check(Issues&, const std::string&) const {}
 };
 
 // Reads and validates a config file; throws ConfigError listing every problem with its line.
 // overrides: "section.key=value" strings applied before validation (`--set`).
-SlamConfig load_config(const std::filesystem::path& path, const std::vector<std::string>& overrides = {});
+// override_base: where relative paths among the overrides resolve (empty: the working directory).
+SlamConfig load_config(const std::filesystem::path& path, const std::vector<std::string>& overrides = {},
+                       const std::filesystem::path& override_base = {});
 // Settings that the configuration gives but this run will not use, one message each ("camera.baseline
 // is ignored for rgbd"): stereo-only camera keys in an RGB-D config and the reverse, and the YOLO
 // keys with masks from a folder. A key counts as given when its value differs from the default.

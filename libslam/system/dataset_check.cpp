@@ -5,13 +5,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iomanip>
 #include <sstream>
 
 #include "camera/stereo_rig.h"
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "core/strings.h"
 #include "dynamic/yolo_masker.h"
 #include "io/frame_source.h"
+#include "place/vocabulary_io.h"
 
 namespace sp {
 
@@ -139,6 +142,22 @@ std::string describe_masking(const DynamicOptions& options) {
       << "input:        " << options.input_width << "x" << options.input_height << " px, confidence "
       << options.confidence << ", NMS IoU " << options.nms_iou << "\n"
       << "classes:      " << join(options.classes) << "\n";
+  return out.str();
+}
+
+std::string describe_place(const PlaceOptions& options) {
+  if (options.vocabulary.empty()) {
+    return "place:        off (place.vocabulary is empty): no relocalisation\n";
+  }
+  const Stopwatch time;
+  const Vocabulary vocabulary = load_vocabulary(options.vocabulary.value);
+  char checksum[17];
+  std::snprintf(checksum, sizeof checksum, "%016llx", static_cast<unsigned long long>(vocabulary.checksum()));
+  std::ostringstream out;
+  out << "vocabulary:   " << options.vocabulary.value.string() << " ("
+      << format_name(detect_vocabulary_format(options.vocabulary.value)) << ", loaded in " << std::fixed
+      << std::setprecision(1) << time.milliseconds() << " ms: " << vocabulary.word_count() << " words, k "
+      << vocabulary.branching() << ", L " << vocabulary.levels() << ", checksum " << checksum << ")\n";
   return out.str();
 }
 

@@ -56,4 +56,8 @@ std::string format_summary(const DatasetSummary& summary);
 // load fails here with the run's message. "masking: off ..." when dynamic.enabled is false.
 std::string describe_masking(const DynamicOptions& options);
 
+// The `place` section as a dry run reports it: off, or the vocabulary (loaded: words, k, L, the
+// checksum and how long the load took). Throws the run's error when the vocabulary does not load.
+std::string describe_place(const PlaceOptions& options);
+
 }  // namespace sp

@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/stopwatch.h"
 #include "io/run_record.h"
+#include "place/vocabulary_io.h"
 #include "system/dataset_check.h"
 #include "system/frame_preparation.h"
 #include "system/mapping_stage.h"
@@ -24,6 +25,20 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr std::size_t kProgressEvery = 30;  // frames between progress lines
+
+std::optional<Vocabulary> load_place_vocabulary(const PlaceOptions& place) {
+  if (place.vocabulary.empty()) {
+    spdlog::warn(
+        "place.vocabulary is empty: no relocalisation (a lost frame can only re-match its reference "
+        "keyframe); the configs in configs/ name configs/vocabulary/stillpoint_k10L4.spvoc");
+    return std::nullopt;
+  }
+  const Stopwatch time;
+  Vocabulary vocabulary = load_vocabulary(place.vocabulary.value);
+  spdlog::info("vocabulary {}: {} words (k {}, L {}), loaded in {:.0f} ms", place.vocabulary.value.string(),
+               vocabulary.word_count(), vocabulary.branching(), vocabulary.levels(), time.milliseconds());
+  return vocabulary;
+}
 
 // Resident set size of this process [MB] from /proc/self/statm (0 where it is not available).
 double resident_mb() {
@@ -75,7 +90,9 @@ class SlamPipeline {
         poses_(geometry_.camera.intrinsics()),
         preparation_(config, geometry_, extractor_, source_, masker_.get(), poses_,
                      options.save_masks ? options.out / "masks" : std::filesystem::path()),
-        tracking_(config, geometry_, extractor_.scales(), atlas_, poses_, masker_.get()),
+        vocabulary_(load_place_vocabulary(config.place)),
+        tracking_(config, geometry_, extractor_.scales(), vocabulary_ ? &*vocabulary_ : nullptr, atlas_, poses_,
+                  masker_.get()),
         mapping_(config.mapping, geometry_, extractor_.scales(), atlas_) {}
 
   RunSummary run();
@@ -97,6 +114,7 @@ class SlamPipeline {
   Atlas atlas_;
   PoseHistory poses_;
   FramePreparation preparation_;
+  const std::optional<Vocabulary> vocabulary_;
   TrackingStage tracking_;
   MappingStage mapping_;
   std::vector<FrameRecord> records_;
@@ -168,6 +186,12 @@ RunRecord SlamPipeline::record(const RunSummary& summary) const {
                     summary.losses, summary.skipped_frames, summary.seconds};
   record.skipped = reader_.skipped();
   record.frames = records_;
+  for (const MapLink& link : tracking_.links()) record.links.push_back({link.from, link.to, link.frame});
+  record.summary.returns = record.links.size();
+  record.summary.lost_seconds = lost_seconds(records_);
+  for (const FrameRecord& frame : records_) {
+    record.summary.relocalisations += frame.relocalisation && frame.relocalisation->success ? 1 : 0;
+  }
   record.keyframes = mapping_.records();
   return record;
 }

@@ -8,8 +8,9 @@
 namespace sp {
 
 TrackingStage::TrackingStage(const SlamConfig& config, const RunGeometry& geometry, const std::vector<double>& scales,
-                             Atlas& atlas, PoseHistory& poses, DynamicMasker* masker)
-    : tracker_(config.tracking, geometry.model, geometry.camera, geometry.close_depth, scales),
+                             const Vocabulary* vocabulary, Atlas& atlas, PoseHistory& poses, DynamicMasker* masker)
+    : tracker_(config.tracking, config.place, vocabulary, geometry.model, geometry.camera, geometry.close_depth,
+               scales),
       atlas_(atlas),
       poses_(poses),
       masker_(masker) {}
@@ -19,7 +20,7 @@ TrackingStage::TrackingStage(const SlamConfig& config, const RunGeometry& geomet
 std::size_t TrackingStage::erase_late_dynamic(const PreparedFrame& frame) {
   if (frame.late_mask.empty()) return 0;
   const auto it = keyframe_of_frame_.find(static_cast<std::size_t>(frame.late_frame));
-  if (it == keyframe_of_frame_.end() || it->second.first + 1 != atlas_.size()) return 0;
+  if (it == keyframe_of_frame_.end() || it->second.first != atlas_.active_index()) return 0;
   std::unique_lock lock(atlas_.active().mutex());
   return atlas_.active().mark_dynamic(it->second.second, frame.late_mask);
 }
@@ -27,13 +28,20 @@ std::size_t TrackingStage::erase_late_dynamic(const PreparedFrame& frame) {
 void TrackingStage::place(const TrackResult& result, const Timestamp& stamp) {
   FramePlacement placement;
   placement.stamp = stamp;
-  placement.map = atlas_.size() - 1;
-  std::shared_lock lock(atlas_.active().mutex());
-  if (const KeyFrame* reference = atlas_.active().keyframe(result.reference)) {
+  placement.map = result.map;
+  const Map& map = atlas_.map(result.map);
+  std::shared_lock lock(map.mutex());
+  if (const KeyFrame* reference = map.keyframe(result.reference)) {
     placement.reference = result.reference;
     placement.T_cr = result.T_cw * reference->T_cw.inverse();
   }
   placements_.push_back(placement);
+}
+
+void TrackingStage::record_relocalisation(const RelocalisationAttempt& attempt, FrameRecord& record) {
+  if (!attempt.attempted) return;
+  record.relocalisation =
+      RelocalisationRecord{attempt.success, attempt.map, attempt.candidates, attempt.inliers, attempt.milliseconds};
 }
 
 TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_queue) {
@@ -49,7 +57,8 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
   record.track_ms = time.milliseconds();
   if (result.new_map) ++losses_;
   record.state = to_string(result.state);
-  record.map = atlas_.size() - 1;
+  record.map = result.map;
+  record_relocalisation(result.relocalisation, record);
   record.matches = result.matches;
   record.inliers = result.inliers;
   record.keyframe = result.new_keyframe != kNoId;
@@ -58,9 +67,9 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
     place(result, stamp);
   }
   if (result.new_keyframe != kNoId) {
-    keyframe_of_frame_[index] = {atlas_.size() - 1, result.new_keyframe};
+    keyframe_of_frame_[index] = {result.map, result.new_keyframe};
     if (masker_) masker_->keep(index);
-    out.keyframe = KeyframeJob{atlas_.size() - 1, result.new_keyframe, index};
+    out.keyframe = KeyframeJob{result.map, result.new_keyframe, index};
   }
   return out;
 }

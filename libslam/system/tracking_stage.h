@@ -38,18 +38,21 @@ struct TrackedFrame {
 
 class TrackingStage {
  public:
-  TrackingStage(const SlamConfig& config, const RunGeometry& geometry, const std::vector<double>& scales, Atlas& atlas,
-                PoseHistory& poses, DynamicMasker* masker);
+  // vocabulary: null without place recognition.
+  TrackingStage(const SlamConfig& config, const RunGeometry& geometry, const std::vector<double>& scales,
+                const Vocabulary* vocabulary, Atlas& atlas, PoseHistory& poses, DynamicMasker* masker);
   // mapping_queue: keyframes waiting for local mapping (the keyframe policy takes it into account).
   TrackedFrame process(PreparedFrame frame, std::size_t mapping_queue);
 
   const std::vector<FramePlacement>& placements() const { return placements_; }
   std::size_t tracked() const { return placements_.size(); }
   std::size_t losses() const { return losses_; }
+  const std::vector<MapLink>& links() const { return tracker_.links(); }
 
  private:
   std::size_t erase_late_dynamic(const PreparedFrame& frame);
   void place(const TrackResult& result, const Timestamp& stamp);
+  static void record_relocalisation(const RelocalisationAttempt& attempt, FrameRecord& record);
 
   Tracker tracker_;
   Atlas& atlas_;

@@ -4,18 +4,16 @@
 #include <mutex>
 
 #include "core/error.h"
+#include "core/stopwatch.h"
 #include "feature/matcher.h"
-#include "map/projection.h"
-#include "optim/pose_optimizer.h"
+#include "place/bow_matcher.h"
 
 namespace sp {
 
 namespace {
 
-constexpr double kMinViewingCosine = 0.5;  // a point seen at more than 60 deg off its normal is skipped
-constexpr double kDistanceMargin = 0.8;    // scale-invariance range widened by 20 % each way
-constexpr double kReferenceRatio = 0.7;    // descriptor ratio test against the reference keyframe
-constexpr double kWiderRadius = 2.0;       // second motion-model try with a wider window
+constexpr double kReferenceRatio = 0.7;  // descriptor ratio test against the reference keyframe
+constexpr double kWiderRadius = 2.0;     // second motion-model try with a wider window
 constexpr std::size_t kMinTrackedForKeyframe = 15;
 
 }  // namespace
@@ -34,55 +32,47 @@ const char* to_string(TrackingState state) {
   return "?";
 }
 
-Tracker::Tracker(const TrackingOptions& options, const ProjectionModel& model, const PinholeCamera& camera,
-                 double close_depth, std::vector<double> scales)
-    : options_(options), model_(model), camera_(camera), close_depth_(close_depth), scales_(std::move(scales)) {
-  if (scales_.empty()) throw Error("tracking needs the pyramid scales");
+Tracker::Tracker(const TrackingOptions& options, const PlaceOptions& place, const Vocabulary* vocabulary,
+                 const ProjectionModel& model, const PinholeCamera& camera, double close_depth,
+                 std::vector<double> scales)
+    : options_(options),
+      place_(place),
+      vocabulary_(vocabulary),
+      search_(model, camera, std::move(scales)),
+      relocaliser_(place, search_, options.local_keyframes),
+      close_depth_(close_depth) {
+  if (search_.scales().empty()) throw Error("tracking needs the pyramid scales");
 }
 
-std::size_t Tracker::match_by_projection(const TrackingFrame& frame, const std::vector<Id>& candidates, const Map& map,
-                                         const SE3& T_cw, double radius, std::vector<Id>& matched) const {
-  std::vector<bool> taken(matched.size(), false);
-  std::vector<Id> already;
-  for (std::size_t i = 0; i < matched.size(); ++i) {
-    if (matched[i] != kNoId) {
-      taken[i] = true;
-      already.push_back(matched[i]);
-    }
-  }
-  std::sort(already.begin(), already.end());
-  std::vector<ProjectedPoint> projected;
-  std::vector<Id> ids;
-  const Eigen::Vector3d centre = T_cw.inverse().translation();
-  const ProjectionFilter filter{kDistanceMargin, kMinViewingCosine};
-  for (Id id : candidates) {
-    if (std::binary_search(already.begin(), already.end(), id)) continue;
-    const MapPoint* p = map.point(id);
-    if (!p) continue;
-    if (const auto point = project_map_point(*p, T_cw, centre, camera_, scales_, filter)) {
-      projected.push_back(*point);
-      ids.push_back(id);
-    }
-  }
-  if (projected.empty()) return 0;
-  const KeypointGrid grid = keypoint_grid(frame.features, cv::Size(camera_.width(), camera_.height()));
-  ProjectionSearchOptions search;
-  search.radius = radius;
-  std::size_t added = 0;
-  for (const Match& m : search_by_projection(projected, frame.features, grid, scales_, search)) {
-    if (taken[static_cast<std::size_t>(m.train)]) continue;
-    matched[static_cast<std::size_t>(m.train)] = ids[static_cast<std::size_t>(m.query)];
-    ++added;
-  }
-  return added;
+void Tracker::ensure_words(TrackingFrame& frame) const {
+  if (frame.has_words || !vocabulary_) return;
+  const int levels_up = std::max(0, vocabulary_->levels() - place_.direct_index_depth);
+  frame.bow = vocabulary_->transform(frame.features.descriptors, levels_up, frame.words);
+  frame.has_words = true;
 }
 
-std::size_t Tracker::match_reference(const TrackingFrame& frame, const Map& map, std::vector<Id>& matched) const {
+std::size_t Tracker::match_reference(TrackingFrame& frame, const Map& map, std::vector<Id>& matched) const {
   const KeyFrame* reference = map.keyframe(reference_);
   if (!reference) return 0;
-  std::vector<int> rows;
+  std::vector<bool> usable(reference->points.size(), false);
   for (std::size_t i = 0; i < reference->points.size(); ++i) {
-    if (reference->points[i] != kNoId && map.point(reference->points[i])) rows.push_back(static_cast<int>(i));
+    usable[i] = reference->points[i] != kNoId && map.point(reference->points[i]) != nullptr;
+  }
+  if (vocabulary_ && !reference->words.empty()) {
+    ensure_words(frame);
+    BowMatchOptions options;
+    options.ratio = kReferenceRatio;
+    const std::vector<Match> matches =
+        match_by_words(reference->features.descriptors, reference->words, reference->features.keypoints, usable,
+                       frame.features.descriptors, frame.words, frame.features.keypoints, options);
+    for (const Match& m : matches) {
+      matched[static_cast<std::size_t>(m.train)] = reference->points[static_cast<std::size_t>(m.query)];
+    }
+    return matches.size();
+  }
+  std::vector<int> rows;
+  for (std::size_t i = 0; i < usable.size(); ++i) {
+    if (usable[i]) rows.push_back(static_cast<int>(i));
   }
   if (rows.empty()) return 0;
   const cv::Mat descriptors = descriptor_rows(reference->features.descriptors, rows);
@@ -95,34 +85,6 @@ std::size_t Tracker::match_reference(const TrackingFrame& frame, const Map& map,
     matched[static_cast<std::size_t>(m.query)] = reference->points[static_cast<std::size_t>(rows[m.train])];
   }
   return matches.size();
-}
-
-std::size_t Tracker::optimize(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched) const {
-  std::vector<PoseObservation> observations;
-  std::vector<std::size_t> keypoints;
-  for (std::size_t i = 0; i < matched.size(); ++i) {
-    const MapPoint* p = matched[i] == kNoId ? nullptr : map.point(matched[i]);
-    if (!p) {
-      matched[i] = kNoId;
-      continue;
-    }
-    Measurement m;
-    m.uv = frame.features.undistorted[i];
-    m.right_u = frame.depth.has(i) ? frame.depth.right_u[i] : -1.0;
-    m.sigma = scales_[static_cast<std::size_t>(frame.features.keypoints[i].octave)];
-    observations.push_back({p->position, m});
-    keypoints.push_back(i);
-  }
-  if (observations.size() < 3) {
-    std::fill(matched.begin(), matched.end(), kNoId);
-    return 0;
-  }
-  const PoseResult result = optimize_pose(T_cw, observations, model_);
-  T_cw = result.T_cw;
-  for (std::size_t o = 0; o < observations.size(); ++o) {
-    if (!result.inlier[o]) matched[keypoints[o]] = kNoId;
-  }
-  return result.inliers;
 }
 
 std::vector<Id> Tracker::local_points(const Map& map, const std::vector<Id>& matched) const {
@@ -191,6 +153,9 @@ Id Tracker::make_keyframe(TrackingFrame& frame, Map& map, const SE3& T_cw, const
   keyframe.depth = frame.depth;
   keyframe.points.assign(frame.features.size(), kNoId);
   keyframe.parent = reference_;
+  ensure_words(frame);
+  keyframe.bow = frame.bow;
+  keyframe.words = frame.words;
   const Id id = map.add_keyframe(std::move(keyframe));
   KeyFrame* k = map.keyframe(id);
   for (std::size_t i = 0; i < matched.size(); ++i) {
@@ -212,15 +177,15 @@ Id Tracker::make_keyframe(TrackingFrame& frame, Map& map, const SE3& T_cw, const
     const double z = k->depth.depth[i];
     if (z >= close && created >= min_new_points) break;
     MapPoint point;
-    point.position = T_wc * camera_.unproject_undistorted(k->features.undistorted[i], z);
+    point.position = T_wc * search_.camera().unproject_undistorted(k->features.undistorted[i], z);
     point.first_keyframe = id;
     const Id point_id = map.add_point(std::move(point));
     map.add_observation(point_id, id, static_cast<int>(i));
-    map.update_point_statistics(point_id, scales_);
+    map.update_point_statistics(point_id, search_.scales());
     ++created;
   }
   for (Id point_id : map.keyframe(id)->points) {
-    if (point_id != kNoId) map.update_point_statistics(point_id, scales_);
+    if (point_id != kNoId) map.update_point_statistics(point_id, search_.scales());
   }
   map.update_connections(id);
   reference_ = id;
@@ -243,35 +208,51 @@ bool Tracker::initialize(TrackingFrame& frame, Map& map, TrackResult& result) {
   result.T_cw = T_cw;
   result.reference = reference_;
   result.matches = result.inliers = last_matched_.size();
+  frames_in_map_ = 1;
   return true;
 }
 
+SE3 Tracker::predicted_pose() const {
+  SE3 T_cw = last_T_cw_;
+  if (!velocity_) return T_cw;
+  for (int step = 0; step <= lost_frames_; ++step)
+    T_cw = *velocity_ * T_cw;  // one step per frame since the last good one
+  return T_cw;
+}
+
 // Under the map's shared lock: the motion model (then a wider window), else the reference
-// keyframe, then the local map. Returns the inliers of the last optimisation; T_cw and matched
-// hold the estimate, `local` the local map's points, result.matches the local-map matches.
-std::size_t Tracker::estimate_pose(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
-                                   std::vector<Id>& local, TrackResult& result) const {
+// keyframe. Returns the inliers of the pose optimisation; T_cw and matched hold the estimate.
+std::size_t Tracker::initial_pose(TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched) const {
   const auto enough = [&](std::size_t count) { return count >= static_cast<std::size_t>(options_.min_motion_matches); };
   std::size_t inliers = 0;
-  if (velocity_ && state_ == TrackingState::Ok) {
-    std::size_t found = match_by_projection(frame, last_matched_, map, T_cw, options_.motion_radius_px, matched);
+  if (velocity_ && lost_frames_ <= options_.motion_model_after_loss) {
+    std::size_t found =
+        search_.match_by_projection(frame, last_matched_, map, T_cw, options_.motion_radius_px, matched);
     if (!enough(found)) {
       std::fill(matched.begin(), matched.end(), kNoId);
-      found = match_by_projection(frame, last_matched_, map, T_cw, kWiderRadius * options_.motion_radius_px, matched);
+      found = search_.match_by_projection(frame, last_matched_, map, T_cw, kWiderRadius * options_.motion_radius_px,
+                                          matched);
     }
-    if (enough(found)) inliers = optimize(frame, map, T_cw, matched);
+    if (enough(found)) inliers = search_.optimize(frame, map, T_cw, matched);
   }
   if (!enough(inliers)) {
     std::fill(matched.begin(), matched.end(), kNoId);
     T_cw = last_T_cw_;
-    inliers = enough(match_reference(frame, map, matched)) ? optimize(frame, map, T_cw, matched) : 0;
+    inliers = enough(match_reference(frame, map, matched)) ? search_.optimize(frame, map, T_cw, matched) : 0;
   }
-  if (!enough(inliers)) return inliers;
+  return enough(inliers) ? inliers : 0;
+}
+
+// Under the map's shared lock: the local map's points projected with the estimate, matched, and
+// the pose optimised again. `local` gets the local map's points, result.matches the matches.
+std::size_t Tracker::refine_with_local_map(const TrackingFrame& frame, const Map& map, SE3& T_cw,
+                                           std::vector<Id>& matched, std::vector<Id>& local,
+                                           TrackResult& result) const {
   local = local_points(map, matched);
-  match_by_projection(frame, local, map, T_cw, options_.local_map_radius_px, matched);
+  search_.match_by_projection(frame, local, map, T_cw, options_.local_map_radius_px, matched);
   result.matches =
       static_cast<std::size_t>(std::count_if(matched.begin(), matched.end(), [](Id id) { return id != kNoId; }));
-  return optimize(frame, map, T_cw, matched);
+  return search_.optimize(frame, map, T_cw, matched);
 }
 
 // Under the map's exclusive lock: the point statistics culling relies on, and a keyframe when the
@@ -290,36 +271,9 @@ void Tracker::update_map(TrackingFrame& frame, Map& map, const SE3& T_cw, const 
   }
 }
 
-TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
-  TrackResult result;
-  if (state_ == TrackingState::Lost) {
-    atlas.start_new_map();
-    state_ = TrackingState::NotInitialized;
-    reference_ = kNoId;
-    result.new_map = true;
-  }
-  Map& map = atlas.active();
-  if (state_ == TrackingState::NotInitialized) {
-    std::unique_lock lock(map.mutex());
-    if (initialize(frame, map, result)) {
-      state_ = TrackingState::Ok;
-      lost_frames_ = 0;
-    }
-    result.state = state_;
-    return result;
-  }
-  std::vector<Id> matched(frame.features.size(), kNoId);
-  SE3 T_cw = velocity_ ? *velocity_ * last_T_cw_ : last_T_cw_;
-  std::vector<Id> local;
-  {
-    std::shared_lock lock(map.mutex());
-    result.inliers = estimate_pose(frame, map, T_cw, matched, local, result);
-  }
-  if (result.inliers < static_cast<std::size_t>(options_.min_inliers)) {
-    state_ = ++lost_frames_ > options_.lost_after_frames ? TrackingState::Lost : TrackingState::RecentlyLost;
-    result.state = state_;
-    return result;
-  }
+// The frame is tracked at T_cw in `map`: the map learns from it, the motion model moves on.
+void Tracker::accept(TrackingFrame& frame, Map& map, const SE3& T_cw, const std::vector<Id>& matched,
+                     const std::vector<Id>& local, TrackResult& result) {
   {
     std::unique_lock lock(map.mutex());
     update_map(frame, map, T_cw, matched, local, result);
@@ -332,9 +286,123 @@ TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
   for (Id id : matched) {
     if (id != kNoId) last_matched_.push_back(id);
   }
+  ++frames_in_map_;
   result.state = state_;
   result.T_cw = T_cw;
   result.reference = reference_;
+}
+
+// Relocalisation in each of `maps` in turn; the first success makes its map the active one and
+// tracks the frame there (local map included).
+bool Tracker::relocalise_into(TrackingFrame& frame, Atlas& atlas, const std::vector<std::size_t>& maps,
+                              TrackResult& result) {
+  if (!vocabulary_ || maps.empty()) return false;
+  const Stopwatch time;
+  ensure_words(frame);
+  RelocalisationAttempt& attempt = result.relocalisation;
+  attempt.attempted = true;
+  for (std::size_t m : maps) {
+    Map& map = atlas.map(m);
+    SE3 T_cw;
+    std::vector<Id> matched, local;
+    std::size_t inliers = 0;
+    Relocalisation found;
+    {
+      std::shared_lock lock(map.mutex());
+      found = relocaliser_.relocalise(frame, map);
+      attempt.candidates += found.candidates;
+      attempt.inliers = std::max(attempt.inliers, found.inliers);
+      attempt.map = m;
+      if (!found.success) continue;
+      T_cw = found.T_cw;
+      matched = found.matched;
+      inliers = refine_with_local_map(frame, map, T_cw, matched, local, result);
+    }
+    if (inliers < static_cast<std::size_t>(place_.min_inliers)) continue;
+    attempt.success = true;
+    attempt.inliers = inliers;
+    const std::size_t previous = atlas.active_index();
+    if (m != previous) {
+      links_.push_back({previous, m, frame.index});
+      result.returned_from = previous;
+      atlas.set_active(m);
+      frames_in_map_ = 0;
+    }
+    result.inliers = inliers;
+    reference_ = found.keyframe;
+    last_keyframe_frame_ = frame.index;
+    velocity_.reset();
+    last_T_cw_ = T_cw;
+    needs_new_map_ = false;
+    accept(frame, map, T_cw, matched, local, result);
+    result.map = m;
+    attempt.milliseconds = time.milliseconds();
+    return true;
+  }
+  attempt.milliseconds = time.milliseconds();
+  return false;
+}
+
+TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
+  TrackResult result;
+  const std::size_t active = atlas.active_index();
+  result.map = active;
+  // Maps started before the active one, newest first: a map started after a loss looks for the
+  // maps it lost (never the other way round, so tracking does not flip between two maps).
+  std::vector<std::size_t> older;
+  for (std::size_t m = active; m-- > 0;) older.push_back(m);
+  if (state_ == TrackingState::Lost) {
+    needs_new_map_ = true;
+    state_ = TrackingState::NotInitialized;
+  }
+  if (state_ == TrackingState::NotInitialized) {
+    if (needs_new_map_) {
+      // Lost for good: every map may know this place (the active one first); only a frame no map
+      // knows starts a new one, and only once it can (no empty maps while the images are dark).
+      std::vector<std::size_t> every;
+      for (std::size_t m = atlas.size(); m-- > 0;) every.push_back(m);
+      std::stable_partition(every.begin(), every.end(), [&](std::size_t m) { return m == active; });
+      if (relocalise_into(frame, atlas, every, result)) return result;
+      if (frame.depth.matched() < static_cast<std::size_t>(options_.init_min_points)) {
+        result.state = state_;
+        return result;
+      }
+      atlas.start_new_map();
+      needs_new_map_ = false;
+      reference_ = kNoId;
+      frames_in_map_ = 0;
+      result.new_map = true;
+      result.map = atlas.active_index();
+    }
+    Map& map = atlas.active();
+    std::unique_lock lock(map.mutex());
+    if (initialize(frame, map, result)) {
+      state_ = TrackingState::Ok;
+      lost_frames_ = 0;
+    }
+    result.state = state_;
+    return result;
+  }
+  const bool try_older = state_ == TrackingState::Ok && !older.empty() &&
+                         frames_in_map_ % static_cast<std::size_t>(place_.other_maps_every) == 0;
+  if (try_older && relocalise_into(frame, atlas, older, result)) return result;
+  Map& map = atlas.active();
+  std::vector<Id> matched(frame.features.size(), kNoId);
+  SE3 T_cw = predicted_pose();
+  std::vector<Id> local;
+  {
+    std::shared_lock lock(map.mutex());
+    if (initial_pose(frame, map, T_cw, matched) > 0) {
+      result.inliers = refine_with_local_map(frame, map, T_cw, matched, local, result);
+    }
+  }
+  if (result.inliers >= static_cast<std::size_t>(options_.min_inliers)) {
+    accept(frame, map, T_cw, matched, local, result);
+    return result;
+  }
+  if (relocalise_into(frame, atlas, {active}, result)) return result;
+  state_ = ++lost_frames_ > options_.lost_after_frames ? TrackingState::Lost : TrackingState::RecentlyLost;
+  result.state = state_;
   return result;
 }
 

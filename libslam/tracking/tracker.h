@@ -1,20 +1,25 @@
 #pragma once
 // Frame-to-map tracking for RGB-D and rectified stereo.
 //
-// States: NotInitialized -> Ok -> RecentlyLost -> Lost (-> a new map, NotInitialized again).
+// States: NotInitialized -> Ok -> RecentlyLost -> Lost (-> relocalised, or a new map).
 // Per frame: predict the pose with a constant-velocity model and match the last frame's map points
 // by projection; if that finds too few, match the reference keyframe's map points by descriptor
-// (ratio test + rotation consistency); optimise the pose (pose-only, chi-square schedule); then
-// track the local map (the keyframes that see the matched points and their best covisible ones):
-// project its points, match, optimise again. The keyframe decision follows TrackingOptions.
-// A new keyframe gets map points for its close features with depth that have none (stereo/RGB-D
-// give depth at once, so there is no monocular initialisation).
+// (BoW-guided with a vocabulary, else brute force; ratio test + rotation consistency); optimise the pose (pose-only,
+// chi-square schedule); then track the local map (the keyframes that see the matched points and their best covisible
+// ones): project its points, match, optimise again. The keyframe decision follows TrackingOptions. A new keyframe gets
+// map points for its close features with depth that have none (stereo/RGB-D give depth at once, so there is no
+// monocular initialisation).
 #include <optional>
 #include <vector>
 
 #include "camera/pinhole.h"
 #include "map/map.h"
 #include "optim/reprojection.h"
+#include "place/place_options.h"
+#include "place/vocabulary.h"
+#include "tracking/pose_search.h"
+#include "tracking/relocaliser.h"
+#include "tracking/tracking_frame.h"
 #include "tracking/tracking_options.h"
 
 namespace sp {
@@ -22,60 +27,88 @@ namespace sp {
 enum class TrackingState { NotInitialized, Ok, RecentlyLost, Lost };
 const char* to_string(TrackingState state);
 
-struct TrackingFrame {
-  std::size_t index = 0;
-  Timestamp stamp;
-  FeatureSet features;
-  DepthMeasurements depth;
-  std::size_t mapping_queue = 0;  // keyframes waiting for local mapping when this frame arrived
+// A relocalisation tried on a frame.
+struct RelocalisationAttempt {
+  bool attempted = false;
+  bool success = false;
+  std::size_t map = 0;         // the map it succeeded in (or the last one tried)
+  std::size_t candidates = 0;  // database candidates, over the maps tried
+  std::size_t inliers = 0;     // of the accepted pose, else the best candidate's
+  double milliseconds = 0.0;
 };
 
 struct TrackResult {
   TrackingState state = TrackingState::NotInitialized;
-  SE3 T_cw = SE3::Identity();  // valid when state == Ok
-  Id reference = kNoId;        // the reference keyframe (for the relative pose)
-  Id new_keyframe = kNoId;     // a keyframe made from this frame
-  bool new_map = false;        // a new map was started before this frame
+  SE3 T_cw = SE3::Identity();                // valid when state == Ok
+  std::size_t map = 0;                       // the atlas's active map after this frame
+  Id reference = kNoId;                      // the reference keyframe (for the relative pose)
+  Id new_keyframe = kNoId;                   // a keyframe made from this frame
+  bool new_map = false;                      // a new map was started with this frame
+  std::optional<std::size_t> returned_from;  // relocalised into another map: the map it left
   std::size_t matches = 0;
   std::size_t inliers = 0;
+  RelocalisationAttempt relocalisation;
+};
+
+// A link between two maps of the atlas: tracking was in `from` and relocalised into `to` at frame
+// `frame` (merging the two arrives with loop closing).
+struct MapLink {
+  std::size_t from = 0;
+  std::size_t to = 0;
+  std::size_t frame = 0;
 };
 
 class Tracker {
  public:
   // close_depth [m]: features nearer than this get map points when a keyframe is made.
-  Tracker(const TrackingOptions& options, const ProjectionModel& model, const PinholeCamera& camera, double close_depth,
-          std::vector<double> scales);
+  // vocabulary: null for no place recognition (no relocalisation; reference matching by descriptor).
+  Tracker(const TrackingOptions& options, const PlaceOptions& place, const Vocabulary* vocabulary,
+          const ProjectionModel& model, const PinholeCamera& camera, double close_depth, std::vector<double> scales);
 
-  // Tracks one frame against the atlas's active map (locks it as needed).
+  // Tracks one frame in the atlas (locks maps as needed). States:
+  //   Ok: motion model, else the reference keyframe, then the local map; with more than one map,
+  //       every place.other_maps_every frames the other maps are tried first (relocalisation).
+  //   RecentlyLost (after a failed frame): the same, then relocalisation in the active map; the
+  //       motion model still predicts for tracking.motion_model_after_loss frames.
+  //   Lost (RecentlyLost for tracking.lost_after_frames): relocalisation in every map; failing
+  //       that, a new map starts from the frame.
   TrackResult track(TrackingFrame frame, Atlas& atlas);
+  const std::vector<MapLink>& links() const { return links_; }
 
  private:
   bool initialize(TrackingFrame& frame, Map& map, TrackResult& result);
-  std::size_t estimate_pose(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
-                            std::vector<Id>& local, TrackResult& result) const;
+  std::size_t initial_pose(TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched) const;
+  std::size_t refine_with_local_map(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
+                                    std::vector<Id>& local, TrackResult& result) const;
+  bool relocalise_into(TrackingFrame& frame, Atlas& atlas, const std::vector<std::size_t>& maps, TrackResult& result);
+  void accept(TrackingFrame& frame, Map& map, const SE3& T_cw, const std::vector<Id>& matched,
+              const std::vector<Id>& local, TrackResult& result);
   void update_map(TrackingFrame& frame, Map& map, const SE3& T_cw, const std::vector<Id>& matched,
                   const std::vector<Id>& local, TrackResult& result);
-  std::size_t match_by_projection(const TrackingFrame& frame, const std::vector<Id>& candidates, const Map& map,
-                                  const SE3& T_cw, double radius, std::vector<Id>& matched) const;
-  std::size_t match_reference(const TrackingFrame& frame, const Map& map, std::vector<Id>& matched) const;
-  std::size_t optimize(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched) const;
+  std::size_t match_reference(TrackingFrame& frame, const Map& map, std::vector<Id>& matched) const;
   std::vector<Id> local_points(const Map& map, const std::vector<Id>& matched) const;
   bool need_keyframe(const TrackingFrame& frame, const Map& map, const std::vector<Id>& matched) const;
   Id make_keyframe(TrackingFrame& frame, Map& map, const SE3& T_cw, const std::vector<Id>& matched,
                    std::size_t min_new_points);
+  void ensure_words(TrackingFrame& frame) const;
+  SE3 predicted_pose() const;
 
   TrackingOptions options_;
-  ProjectionModel model_;
-  PinholeCamera camera_;
+  PlaceOptions place_;
+  const Vocabulary* vocabulary_;
+  PoseSearch search_;
+  Relocaliser relocaliser_;
   double close_depth_;
-  std::vector<double> scales_;
   TrackingState state_ = TrackingState::NotInitialized;
+  bool needs_new_map_ = false;  // lost for good: the next initialisation starts a map
   SE3 last_T_cw_ = SE3::Identity();
   std::optional<SE3> velocity_;  // T_last_cw * T_last_cw^-1 of the previous step
   std::vector<Id> last_matched_;
   Id reference_ = kNoId;
   std::size_t last_keyframe_frame_ = 0;
   int lost_frames_ = 0;
+  std::size_t frames_in_map_ = 0;  // frames tracked since the active map became active
+  std::vector<MapLink> links_;
 };
 
 }  // namespace sp

@@ -15,6 +15,7 @@ struct TrackingOptions {
   int min_motion_matches = 20;          // fewer: fall back to the reference keyframe
   int min_inliers = 30;                 // fewer after the local map: the frame is lost
   int lost_after_frames = 30;           // recently lost this long (1 s at 30 Hz): start a new map
+  int motion_model_after_loss = 1;      // lost frames after which the motion model still predicts
   int local_keyframes = 10;             // covisible keyframes added to the local map per matched one
   // Keyframe policy (ORB-SLAM's for stereo/RGB-D, named): a new keyframe when the frame tracks
   // fewer than `keyframe_tracked_ratio` of the reference keyframe's points, or when it tracks fewer
@@ -37,6 +38,8 @@ struct TrackingOptions {
     v("min_motion_matches", min_motion_matches, Spec("matches to accept the motion model").range(3, 10000));
     v("min_inliers", min_inliers, Spec("inliers to keep tracking").range(3, 10000));
     v("lost_after_frames", lost_after_frames, Spec("frames recently lost before a new map").range(1, 100000));
+    v("motion_model_after_loss", motion_model_after_loss,
+      Spec("lost frames after which the constant-velocity model still predicts").range(0, 100));
     v("local_keyframes", local_keyframes, Spec("covisible keyframes per matched keyframe").range(1, 100));
     v("keyframe_tracked_ratio", keyframe_tracked_ratio,
       Spec("tracked share of the reference keyframe").range(0.0, 1.0));

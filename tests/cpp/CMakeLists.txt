@@ -36,6 +36,7 @@ endif()
 stillpoint_add_test(optim optim_test SOURCES optim/optim_test.cpp DEPS stillpoint::optim)
 stillpoint_add_test(map map_test SOURCES map/map_test.cpp DEPS stillpoint::map)
 stillpoint_add_test(place vocabulary_test SOURCES place/vocabulary_test.cpp DEPS stillpoint::place stillpoint_test_support)
+stillpoint_add_test(place keyframe_database_test SOURCES place/keyframe_database_test.cpp DEPS stillpoint::place)
 stillpoint_add_test(mapping mapping_test SOURCES mapping/mapping_test.cpp DEPS stillpoint::mapping stillpoint::tracking
   stillpoint_test_support)
 stillpoint_add_test(tracking tracker_test SOURCES tracking/tracker_test.cpp DEPS stillpoint::tracking stillpoint_test_support)

@@ -201,8 +201,11 @@ def test_set_paths_are_relative_to_the_working_directory(binary, sim_tum, tmp_pa
     )
     assert on_command_line.returncode == 0, on_command_line.stderr
     assert f"mask folder:  {sequence / 'mask'}" in on_command_line.stdout
-    with (sequence / "camera.yaml").open("a") as config:  # in the file: relative to the file
-        config.write("  source: folder\n  mask_folder: mask\n")
+    import yaml
+
+    config = yaml.safe_load((sequence / "camera.yaml").read_text())  # in the file: relative to the file
+    config["dynamic"].update(source="folder", mask_folder="mask")
+    (sequence / "camera.yaml").write_text(yaml.safe_dump(config))
     in_file = slam_run(
         binary, Path("seq"), Path("out"), "--dry-run", "--set", "dynamic.enabled=true", cwd=tmp_path
     )

@@ -96,7 +96,10 @@ def test_errors_name_what_is_wrong(vocab, tmp_path):
     assert foreign.returncode == 1 and "neither a Stillpoint binary one" in foreign.stderr
     assert "Traceback" not in foreign.stderr and "terminate" not in foreign.stderr
     nothing = run(vocab, "train", "--out", str(tmp_path / "v.spvoc"))
-    assert nothing.returncode == 1 and "give at least one --dataset or --images folder" in nothing.stderr
+    assert (
+        nothing.returncode == 1
+        and "give at least one --dataset, --images folder or --sources file" in nothing.stderr
+    )
     no_config = run(vocab, "train", "--out", str(tmp_path / "v.spvoc"), "--dataset", str(tmp_path))
     assert no_config.returncode == 1 and "--dataset needs --config" in no_config.stderr
     (tmp_path / "empty").mkdir()

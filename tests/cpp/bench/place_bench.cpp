@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <random>
 
+#include "place/keyframe_database.h"
 #include "place/vocabulary_io.h"
 
 namespace {
@@ -98,6 +99,31 @@ void BM_ScoreL1(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(sp::score_l1(a, b));
 }
 BENCHMARK(BM_ScoreL1)->Unit(benchmark::kMicrosecond);
+
+// A keyframe database of N keyframes (each the words of 1000 random descriptors in the full-size
+// vocabulary), queried with another such image: the relocalisation query as the map grows.
+void BM_DatabaseQuery(benchmark::State& state) {
+  const sp::Vocabulary vocabulary = sp::read_vocabulary_binary(files().binary);
+  std::mt19937_64 rng(3);
+  const auto random_image = [&] {
+    cv::Mat out(kFrameFeatures, sp::kDescriptorBytes, CV_8UC1);
+    for (int r = 0; r < out.rows; ++r) {
+      for (int c = 0; c < out.cols; ++c) out.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>(rng());
+    }
+    return vocabulary.transform(out);
+  };
+  sp::KeyframeDatabase database;
+  for (std::int64_t k = 0; k < state.range(0); ++k) database.add(k, random_image());
+  const sp::BowVector query = random_image();
+  const auto neighbours = [](sp::KeyframeId k, std::size_t count) {
+    std::vector<sp::KeyframeId> out;  // a chain of covisible keyframes, as along a route
+    for (std::size_t i = 1; i <= count / 2; ++i)
+      out.insert(out.end(), {k - static_cast<sp::KeyframeId>(i), k + static_cast<sp::KeyframeId>(i)});
+    return out;
+  };
+  for (auto _ : state) benchmark::DoNotOptimize(database.query(query, neighbours, sp::PlaceQueryOptions{}).size());
+}
+BENCHMARK(BM_DatabaseQuery)->Arg(100)->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

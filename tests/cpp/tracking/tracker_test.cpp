@@ -19,7 +19,8 @@ constexpr double kPositionTolerance = 1e-3;  // [m] exact projections: sub-milli
 constexpr double kRotationTolerance = 0.05;  // [deg]
 
 Tracker make_tracker(const TrackingOptions& options = {}) {
-  return Tracker(options, SyntheticWorld::model(), SyntheticWorld::camera(), kCloseDepth, kScales);
+  return Tracker(options, PlaceOptions{}, nullptr, SyntheticWorld::model(), SyntheticWorld::camera(), kCloseDepth,
+                 kScales);
 }
 
 TEST(Tracker, InitialisesOnTheFirstFrameAndFollowsAConstantVelocityPath) {

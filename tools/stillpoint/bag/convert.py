@@ -25,7 +25,7 @@ from stillpoint.bag.images import Depth, decode_colour, decode_depth
 from stillpoint.bag.reader import BagError, BagMessage, message_stamp_ns, open_bag
 from stillpoint.errors import StillpointError
 from stillpoint.io.atomic import atomic_directory
-from stillpoint.io.camera_configs import DEFAULT_MODEL, default_model, dynamic_section
+from stillpoint.io.camera_configs import DEFAULT_MODEL, default_model, dynamic_section, place_section
 
 STEREO_PENDING_LIMIT = 64  # unpaired stereo halves kept while waiting for their partner
 POSE_TYPES = ("geometry_msgs/msg/PoseStamped", "geometry_msgs/msg/TransformStamped", "nav_msgs/msg/Odometry")
@@ -356,7 +356,7 @@ def _dispatch(item: BagMessage, routes: dict[str, str], writer: _Writer, request
 def _masking(request: ConvertRequest) -> str:
     """Masking on with the default model where it is found (as in configs/), else off, said why."""
     reason = f"{DEFAULT_MODEL} not found in the shared models folder (../shared/models or $STILLPOINT_SHARED)"
-    return dynamic_section(request.out, default_model(), reason)
+    return dynamic_section(request.out, default_model(), reason) + place_section(request.out)
 
 
 def _write_camera(folder: Path, request: ConvertRequest, writer: _Writer) -> None:

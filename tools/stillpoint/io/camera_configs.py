@@ -9,11 +9,13 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from stillpoint.paths import shared_dir
+from stillpoint.paths import repo_root, shared_dir
 
 #: The model the configs in configs/ use (docs/BENCHMARKS.md, "Dynamic masking").
 DEFAULT_MODEL = "yolo11n-seg-320-dq.onnx"
 DEFAULT_INPUT = 320
+#: The place-recognition vocabulary the configs in configs/ use (docs/BENCHMARKS.md, "Place recognition").
+DEFAULT_VOCABULARY = Path("configs") / "vocabulary" / "stillpoint_k10L4.spvoc"
 
 
 def default_model() -> Path | None:
@@ -40,3 +42,16 @@ def dynamic_section(config_folder: Path, model: Path | None, off_reason: str) ->
         f"  input_width: {DEFAULT_INPUT}\n"
         f"  input_height: {DEFAULT_INPUT}\n"
     )
+
+
+def place_section(config_folder: Path) -> str:
+    """The `place:` section: the repository's default vocabulary (its path relative to the config's
+    folder), or place recognition off, said why, when the vocabulary is not there."""
+    vocabulary = repo_root() / DEFAULT_VOCABULARY
+    if not vocabulary.is_file():
+        return (
+            "place:\n"
+            f"  vocabulary: ''               # off: {vocabulary} not found; ORB-SLAM's ORBvoc.txt works too\n"
+        )
+    relative = os.path.relpath(vocabulary.resolve(), Path(config_folder).resolve())
+    return f"place:\n  vocabulary: {relative}  # place recognition (relocalisation), relative to this file\n"

@@ -27,7 +27,7 @@ import numpy as np
 
 from stillpoint.errors import StillpointError
 from stillpoint.io.atomic import atomic_directory, refuse_to_replace
-from stillpoint.io.camera_configs import dynamic_section
+from stillpoint.io.camera_configs import dynamic_section, place_section
 from stillpoint.sim.motion import CameraPath
 from stillpoint.sim.render import CAMERAS, CameraModel, Renderer
 from stillpoint.sim.scene import DEFAULT_SCENE, Scene, Surface, load_scene
@@ -333,6 +333,7 @@ def generate(request: SimRequest, progress: Callable[[int], object] | None = Non
         (folder / "camera.yaml").write_text(
             camera_config(CAMERAS[request.camera], request.stereo, request.fps)
             + dynamic_section(folder, None, SIM_MASKING_OFF)
+            + place_section(folder)
         )
         (folder / "sim.json").write_text(json.dumps(record, indent=2) + "\n")
     return record

@@ -1,0 +1,203 @@
+"""Relocalisation end to end (stillpoint-slam --sequential with the default vocabulary): a kidnapped
+camera on a generated route (exact ground truth), a second of frames dropped from the real
+excerpts, and a loss that starts a new map and then returns to the old one."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from stillpoint.core.evaluation import EvalOptions
+from stillpoint.runner.evaluate import EvalRequest, run_evaluation
+from stillpoint.sim.generate import SimRequest, generate
+
+pytestmark = pytest.mark.slow  # every test here runs SLAM over a sequence
+
+ROOT = Path(__file__).resolve().parents[2]
+FRAME_S = 1.0 / 30.0
+RELOCALISED_WITHIN = 3  # frames after the images return (the issue's target)
+POSE_ERROR_M = 0.02
+
+
+def read_list(path: Path) -> list[tuple[str, str]]:
+    rows = []
+    for line in path.read_text().splitlines():
+        if line.strip() and not line.startswith("#"):
+            stamp, name = line.split()[:2]
+            rows.append((stamp, name))
+    return rows
+
+
+def splice(source: Path, out: Path, pieces: list[tuple[int, int] | int]) -> list[int | None]:
+    """A TUM-layout sequence made of pieces of `source`: (first, end) frame ranges and counts of
+    black frames (no features, no depth), restamped at 30 Hz. Returns, per new frame, the source
+    frame it shows (None for black ones); the ground truth follows the source frames."""
+    rgb, depth = read_list(source / "rgb.txt"), read_list(source / "depth.txt")
+    truth = {
+        line.split()[0]: line.split()[1:]
+        for line in (source / "groundtruth.txt").read_text().splitlines()
+        if line.strip() and not line.startswith("#")
+    }
+    (out / "rgb").mkdir(parents=True)
+    (out / "depth").mkdir()
+    shown: list[int | None] = []
+    for piece in pieces:
+        shown += list(range(*piece)) if isinstance(piece, tuple) else [None] * piece
+    size = cv2.imread(str(source / rgb[0][1])).shape
+    rgb_lines, depth_lines, gt_lines = [], [], []
+    for i, frame in enumerate(shown):
+        stamp = f"{i * FRAME_S:.6f}"
+        if frame is None:
+            cv2.imwrite(str(out / f"rgb/{stamp}.png"), np.zeros(size, np.uint8))
+            cv2.imwrite(str(out / f"depth/{stamp}.png"), np.zeros(size[:2], np.uint16))
+        else:
+            shutil.copyfile(source / rgb[frame][1], out / f"rgb/{stamp}.png")
+            shutil.copyfile(source / depth[frame][1], out / f"depth/{stamp}.png")
+            gt_lines.append(" ".join([stamp, *truth[rgb[frame][0]]]))
+        rgb_lines.append(f"{stamp} rgb/{stamp}.png")
+        depth_lines.append(f"{stamp} depth/{stamp}.png")
+    (out / "rgb.txt").write_text("\n".join(rgb_lines) + "\n")
+    (out / "depth.txt").write_text("\n".join(depth_lines) + "\n")
+    (out / "groundtruth.txt").write_text("\n".join(gt_lines) + "\n")
+    if (source / "camera.yaml").is_file():
+        shutil.copyfile(source / "camera.yaml", out / "camera.yaml")
+    return shown
+
+
+def run_slam(binary: Path, config: Path, dataset: Path, out: Path, *extra: str) -> dict:
+    result = subprocess.run(
+        [
+            str(binary),
+            "--config",
+            str(config),
+            "--dataset",
+            str(dataset),
+            "--out",
+            str(out),
+            "--sequential",
+            *extra,
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=ROOT,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    return json.loads((out / "run.json").read_text())
+
+
+def position_errors(dataset: Path, out: Path) -> dict[float, float]:
+    """APE per estimated pose by time from the first (SE(3)-aligned over the whole trajectory)."""
+    evaluation, _ = run_evaluation(
+        EvalRequest(
+            dataset / "groundtruth.txt", out / "CameraTrajectory.txt", options=EvalOptions(), plots=False
+        )
+    )
+    ape = evaluation.metrics["ape_trans"]
+    return dict(zip(np.round(ape.times, 6).tolist(), ape.errors.tolist()))  # the splice starts at t = 0
+
+
+@pytest.fixture(scope="module")
+def route(tmp_path_factory) -> Path:
+    """700 frames of the simulated room at 30 Hz (a little over half a lap), exact ground truth."""
+    out = tmp_path_factory.mktemp("route") / "ideal"
+    generate(SimRequest(out, "ideal", "tum", frames=700, seed=5))
+    return out
+
+
+def returned_at(run: dict, first_frame: int) -> int:
+    """The first frame from `first_frame` on that is tracked."""
+    return next(f["index"] for f in run["frames"] if f["index"] >= first_frame and f["state"] == "OK")
+
+
+def test_a_kidnapped_camera_relocalises_within_three_frames_in_one_map(binary, route, tmp_path):
+    # mapped: frames 0-299; then 30 black frames; then the camera is back where it was at frame 40,
+    # far from its last reference keyframe (so it is the keyframe database that finds the place)
+    shown = splice(route, tmp_path / "kidnap", [(0, 300), 30, (40, 120)])
+    back = 330
+    run = run_slam(binary, route / "camera.yaml", tmp_path / "kidnap", tmp_path / "out")
+    assert run["summary"]["maps"] == 1
+    assert returned_at(run, back) < back + RELOCALISED_WITHIN
+    first = next(f for f in run["frames"] if f["index"] >= back and f["relocalised"])
+    assert first["relocalised"]["success"] and first["relocalised"]["map"] == 0
+    assert run["summary"]["relocalisations"] >= 1
+    tracked_after = [f for f in run["frames"] if f["index"] >= back + RELOCALISED_WITHIN]
+    assert all(f["state"] == "OK" for f in tracked_after)
+    errors = position_errors(tmp_path / "kidnap", tmp_path / "out")
+    after = [e for t, e in errors.items() if t >= back * FRAME_S - 1e-6]
+    assert len(after) >= len(shown) - back - RELOCALISED_WITHIN
+    assert float(np.sqrt(np.mean(np.square(after)))) <= POSE_ERROR_M
+
+
+def test_a_loss_that_started_a_new_map_returns_to_the_old_one(binary, route, tmp_path):
+    # map 0: frames 0-99; 40 black frames (lost for good); the far side of the room (frames
+    # 560-640: no map knows it, so map 1 starts); then back where map 0 began (frames 20-100)
+    splice(route, tmp_path / "return", [(0, 100), 40, (560, 640), (20, 100)])
+    back = 100 + 40 + 80
+    run = run_slam(binary, route / "camera.yaml", tmp_path / "return", tmp_path / "out")
+    assert run["summary"]["maps"] == 2
+    frames = {f["index"]: f for f in run["frames"]}
+    assert all(frames[i]["map"] == 1 for i in range(150, back) if frames[i]["state"] == "OK")
+    after = [frames[i] for i in range(back + RELOCALISED_WITHIN, back + 80)]
+    assert all(f["state"] == "OK" and f["map"] == 0 for f in after)
+    assert run["map_links"] and run["map_links"][0]["from"] == 1 and run["map_links"][0]["to"] == 0
+    assert run["summary"]["returns"] == 1
+
+
+def drop_second(source: Path, out: Path, start: int) -> None:
+    """`source` (TUM layout) without the 30 frames (1 s) from `start`: the camera jumps."""
+    out.mkdir(parents=True)
+    for name in ("rgb", "depth"):
+        (out / name).symlink_to((source / name).resolve())
+    stamps = sorted(float(stamp) for stamp, _ in read_list(source / "rgb.txt"))
+    gap = (stamps[start] - 1e-4, stamps[start + 30] - 1e-4)
+    for name in ("rgb.txt", "depth.txt"):
+        rows = [line for line in (source / name).read_text().splitlines() if line.strip() and line[0] != "#"]
+        kept = [r for r in rows if not gap[0] <= float(r.split()[0]) < gap[1]]
+        (out / name).write_text("\n".join(kept) + "\n")
+    shutil.copyfile(source / "groundtruth.txt", out / "groundtruth.txt")
+
+
+@pytest.mark.parametrize(
+    "sequence, config, masked",
+    [("tum_fr1_rpy_first100", "tum_fr1.yaml", False), ("bonn_crowd_busy100", "bonn.yaml", True)],
+)
+def test_a_second_dropped_from_a_real_excerpt_is_bridged_by_relocalisation(
+    binary, shared_datasets, tmp_path, sequence, config, masked
+):
+    from test_slam_e2e import config_model
+
+    if masked:
+        config_model(ROOT / "configs" / config)
+    drop_second(shared_datasets / sequence, tmp_path / "gap", start=40)
+    extra = [] if masked else ["--set", "dynamic.enabled=false"]
+    run = run_slam(binary, ROOT / "configs" / config, tmp_path / "gap", tmp_path / "out", *extra)
+    assert run["summary"]["maps"] == 1
+    after_gap = [f for f in run["frames"] if f["index"] >= 40]
+    assert next(i for i, f in enumerate(after_gap) if f["state"] == "OK") < RELOCALISED_WITHIN
+    assert sum(f["state"] == "OK" for f in after_gap) >= len(after_gap) - RELOCALISED_WITHIN
+
+
+def test_retrieval_finds_a_frame_of_the_same_place_for_nearly_every_query(binary, route, tmp_path):
+    from stillpoint.core.retrieval import read_camera, score_retrieval
+
+    report = tmp_path / "retrieval.json"
+    command = [str(binary.with_name("stillpoint-vocab")), "retrieval", "--config", str(route / "camera.yaml")]
+    command += [
+        "--vocabulary",
+        str(ROOT / "configs/vocabulary/stillpoint_k10L4.spvoc"),
+        "--database",
+        str(route),
+    ]
+    command += ["--keyframe-every", "10", "--query-every", "3", "--out", str(report)]
+    result = subprocess.run(command, capture_output=True, text=True, check=False, cwd=ROOT)
+    assert result.returncode == 0, result.stderr
+    scores = score_retrieval(json.loads(report.read_text()), route, route, read_camera(route / "camera.yaml"))
+    assert scores["queries"] >= 200
+    assert scores["precision"] >= 0.95, scores  # the issue's target: >= 95 % of queries
