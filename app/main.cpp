@@ -41,6 +41,8 @@ struct Arguments {
   bool sequential = false;
   bool realtime = false;
   bool save_masks = false;
+  std::string load_map, save_map;
+  bool localize = false;
   int threads = 0;
   sp::FrameSelection frames;
   bool dry_run = false;
@@ -62,6 +64,12 @@ void add_options(CLI::App& app, Arguments& args) {
                "deliver frames at the pace of their timestamps, like a live camera (threaded runs)")
       ->excludes("--sequential");
   app.add_flag("--save-masks", args.save_masks, "write each frame's exclusion mask to <out>/masks/");
+  CLI::Option* load =
+      app.add_option("--load-map", args.load_map, "start from a map file (--save-map of an earlier run)");
+  app.add_option("--save-map", args.save_map, "write the atlas (every map) to this file at the end");
+  app.add_flag("--localize", args.localize,
+               "localisation only: track and relocalise in the --load-map map, add no keyframe or point")
+      ->needs(load);
   app.add_option("--threads", args.threads,
                  "threads of OpenCV's parallel loops (ORB levels, DNN layers); 0: OpenCV's default (all cores)")
       ->check(sp::app::at_least(0));
@@ -97,6 +105,9 @@ int run(const Arguments& args) {
     run_options.realtime = args.realtime;
     run_options.save_masks = args.save_masks;
     run_options.frames = args.frames;
+    run_options.load_map = args.load_map;
+    run_options.save_map = args.save_map;
+    run_options.localize = args.localize;
     run_options.version = STILLPOINT_VERSION;
     run_options.config_text = sp::config_to_yaml(config);
     run_options.interrupt = &interrupt_requested;

@@ -15,6 +15,24 @@ Id Map::add_keyframe(KeyFrame keyframe) {
   return id;
 }
 
+void Map::restore_keyframe(KeyFrame keyframe) {
+  const Id id = keyframe.id;
+  if (!keyframe.bow.empty()) places_.add(id, keyframe.bow);
+  next_keyframe_ = std::max(next_keyframe_, id + 1);
+  keyframes_[id] = std::move(keyframe);
+}
+
+void Map::restore_point(MapPoint point) {
+  const Id id = point.id;
+  next_point_ = std::max(next_point_, id + 1);
+  points_[id] = std::move(point);
+}
+
+void Map::set_next_ids(Id next_keyframe, Id next_point) {
+  next_keyframe_ = std::max(next_keyframe_, next_keyframe);
+  next_point_ = std::max(next_point_, next_point);
+}
+
 Id Map::add_point(MapPoint point) {
   point.id = next_point_++;
   const Id id = point.id;

@@ -71,6 +71,11 @@ class Map {
 
   Id add_keyframe(KeyFrame keyframe);  // assigns the id
   Id add_point(MapPoint point);        // assigns the id
+  // Map files (map/map_file.h): entities with the ids they were saved with, and the next ids.
+  void restore_keyframe(KeyFrame keyframe);
+  void restore_point(MapPoint point);
+  void set_next_ids(Id next_keyframe, Id next_point);
+  std::pair<Id, Id> next_ids() const { return {next_keyframe_, next_point_}; }
   // False (and nothing changes) when the keypoint is marked dynamic.
   bool add_observation(Id point, Id keyframe, int keypoint);
   // Marks the keyframe's keypoints inside `mask` (CV_8UC1, non-zero = dynamic, image pixels) as
@@ -139,6 +144,12 @@ class Atlas {
   std::size_t size() const {
     std::lock_guard lock(mutex_);
     return maps_.size();
+  }
+  // Map files: the loaded maps replace these (only before tracking starts).
+  void replace_maps(std::deque<Map>&& maps, std::size_t active) {
+    std::lock_guard lock(mutex_);
+    maps_.swap(maps);
+    active_ = active;
   }
   Map& start_new_map() {
     std::lock_guard lock(mutex_);

@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/stopwatch.h"
 #include "io/run_record.h"
+#include "map/map_file.h"
 #include "place/vocabulary_io.h"
 #include "system/dataset_check.h"
 #include "system/frame_preparation.h"
@@ -93,7 +94,18 @@ class SlamPipeline {
         vocabulary_(load_place_vocabulary(config.place)),
         tracking_(config, geometry_, extractor_.scales(), vocabulary_ ? &*vocabulary_ : nullptr, atlas_, poses_,
                   masker_.get()),
-        mapping_(config.mapping, geometry_, extractor_.scales(), atlas_) {}
+        mapping_(config.mapping, geometry_, extractor_.scales(), atlas_) {
+    if (options.localize && options.load_map.empty())
+      throw Error("--localize needs --load-map (the map to localise in)");
+    if (!options.load_map.empty()) {
+      const Stopwatch time;
+      load_atlas(options.load_map, map_context(), atlas_);
+      tracking_.start_in_loaded_maps(options.localize);
+      spdlog::info("map {}: {} maps, {} keyframes, loaded in {:.0f} ms{}", options.load_map.string(), atlas_.size(),
+                   atlas_.maps()[atlas_.active_index()].keyframes().size(), time.milliseconds(),
+                   options.localize ? " (localisation only)" : "");
+    }
+  }
 
   RunSummary run();
 
@@ -104,6 +116,7 @@ class SlamPipeline {
   void progress_line() const;
   RunSummary summarise() const;
   RunRecord record(const RunSummary& summary) const;
+  MapContext map_context() const;
 
   const RunOptions& options_;
   const FrameSource source_;
@@ -174,6 +187,18 @@ RunSummary SlamPipeline::summarise() const {
   return summary;
 }
 
+MapContext SlamPipeline::map_context() const {
+  const PinholeOptions& k = geometry_.camera.intrinsics();
+  return {vocabulary_ ? vocabulary_->checksum() : 0,
+          k.fx,
+          k.fy,
+          k.cx,
+          k.cy,
+          geometry_.camera.width(),
+          geometry_.camera.height(),
+          geometry_.baseline};
+}
+
 RunRecord SlamPipeline::record(const RunSummary& summary) const {
   RunRecord record;
   record.version = options_.version;
@@ -219,6 +244,7 @@ RunSummary SlamPipeline::run() {
     RunRecord run_record = record(summary);
     try {
       write_run_outputs(options_.out, atlas_, tracking_.placements(), mapping_.retired(atlas_.size()), run_record);
+      if (!options_.save_map.empty()) save_atlas(atlas_, map_context(), options_.save_map);
       if (error)
         spdlog::warn("outputs of the {} frames before the error are in {}, marked complete: false", records_.size(),
                      options_.out.string());

@@ -27,10 +27,13 @@ struct RunOptions {
   std::filesystem::path out;
   std::filesystem::path association_file;
   bool sequential = false;
-  bool realtime = false;    // deliver frames at the pace of their timestamps, like a live camera
-  bool save_masks = false;  // write each frame's exclusion mask to <out>/masks/<image stem>.png
-  FrameSelection frames;    // which frames of the dataset are read (start, count, stride)
-  bool progress = true;     // a progress line (info log) every few frames
+  bool realtime = false;           // deliver frames at the pace of their timestamps, like a live camera
+  bool save_masks = false;         // write each frame's exclusion mask to <out>/masks/<image stem>.png
+  FrameSelection frames;           // which frames of the dataset are read (start, count, stride)
+  std::filesystem::path load_map;  // start from this atlas file (map/map_file.h)
+  std::filesystem::path save_map;  // write the atlas here at the end (also of a run that stopped early)
+  bool localize = false;           // with load_map: track and relocalise only, add no keyframe or point
+  bool progress = true;            // a progress line (info log) every few frames
   std::string version = "unknown";
   std::string config_text;  // the resolved configuration, recorded in run.json
   // Raised (e.g. by a SIGINT handler) to end the run after the current frame; outputs are written

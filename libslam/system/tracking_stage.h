@@ -48,6 +48,7 @@ class TrackingStage {
   std::size_t tracked() const { return placements_.size(); }
   std::size_t losses() const { return losses_; }
   const std::vector<MapLink>& links() const { return tracker_.links(); }
+  void start_in_loaded_maps(bool localize) { tracker_.start_in_loaded_maps(localize); }
 
  private:
   std::size_t erase_late_dynamic(const PreparedFrame& frame);

@@ -274,7 +274,7 @@ void Tracker::update_map(TrackingFrame& frame, Map& map, const SE3& T_cw, const 
 // The frame is tracked at T_cw in `map`: the map learns from it, the motion model moves on.
 void Tracker::accept(TrackingFrame& frame, Map& map, const SE3& T_cw, const std::vector<Id>& matched,
                      const std::vector<Id>& local, TrackResult& result) {
-  {
+  if (!localize_) {
     std::unique_lock lock(map.mutex());
     update_map(frame, map, T_cw, matched, local, result);
   }
@@ -343,6 +343,12 @@ bool Tracker::relocalise_into(TrackingFrame& frame, Atlas& atlas, const std::vec
   return false;
 }
 
+void Tracker::start_in_loaded_maps(bool localize) {
+  needs_new_map_ = true;
+  localize_ = localize;
+  state_ = TrackingState::NotInitialized;
+}
+
 TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
   TrackResult result;
   const std::size_t active = atlas.active_index();
@@ -363,7 +369,7 @@ TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
       for (std::size_t m = atlas.size(); m-- > 0;) every.push_back(m);
       std::stable_partition(every.begin(), every.end(), [&](std::size_t m) { return m == active; });
       if (relocalise_into(frame, atlas, every, result)) return result;
-      if (frame.depth.matched() < static_cast<std::size_t>(options_.init_min_points)) {
+      if (localize_ || frame.depth.matched() < static_cast<std::size_t>(options_.init_min_points)) {
         result.state = state_;
         return result;
       }

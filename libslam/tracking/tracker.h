@@ -73,6 +73,10 @@ class Tracker {
   //   Lost (RecentlyLost for tracking.lost_after_frames): relocalisation in every map; failing
   //       that, a new map starts from the frame.
   TrackResult track(TrackingFrame frame, Atlas& atlas);
+  // The atlas holds loaded maps: the first frames relocalise into them before any map starts.
+  // localize: localisation mode (ORB-SLAM's): frames are tracked and relocalised, the maps are
+  // not changed (no keyframes, no points, no new map).
+  void start_in_loaded_maps(bool localize);
   const std::vector<MapLink>& links() const { return links_; }
 
  private:
@@ -101,6 +105,7 @@ class Tracker {
   double close_depth_;
   TrackingState state_ = TrackingState::NotInitialized;
   bool needs_new_map_ = false;  // lost for good: the next initialisation starts a map
+  bool localize_ = false;
   SE3 last_T_cw_ = SE3::Identity();
   std::optional<SE3> velocity_;  // T_last_cw * T_last_cw^-1 of the previous step
   std::vector<Id> last_matched_;

@@ -35,6 +35,7 @@ endif()
 
 stillpoint_add_test(optim optim_test SOURCES optim/optim_test.cpp DEPS stillpoint::optim)
 stillpoint_add_test(map map_test SOURCES map/map_test.cpp DEPS stillpoint::map)
+stillpoint_add_test(map map_file_test SOURCES map/map_file_test.cpp DEPS stillpoint::map stillpoint_test_support)
 stillpoint_add_test(place vocabulary_test SOURCES place/vocabulary_test.cpp DEPS stillpoint::place stillpoint_test_support)
 stillpoint_add_test(place keyframe_database_test SOURCES place/keyframe_database_test.cpp DEPS stillpoint::place)
 stillpoint_add_test(mapping mapping_test SOURCES mapping/mapping_test.cpp DEPS stillpoint::mapping stillpoint::tracking

@@ -201,3 +201,62 @@ def test_retrieval_finds_a_frame_of_the_same_place_for_nearly_every_query(binary
     scores = score_retrieval(json.loads(report.read_text()), route, route, read_camera(route / "camera.yaml"))
     assert scores["queries"] >= 200
     assert scores["precision"] >= 0.95, scores  # the issue's target: >= 95 % of queries
+
+
+def test_a_saved_map_loads_and_localises_a_second_pass_without_changing(binary, route, tmp_path):
+    """Map the first 300 frames, save; a second pass over them (rendered with other sensor noise)
+    localises in the loaded map: every frame, within 2 cm, no keyframe added, the map unchanged."""
+    mapped = run_slam(
+        binary,
+        route / "camera.yaml",
+        route,
+        tmp_path / "map",
+        "--max-frames",
+        "300",
+        "--save-map",
+        str(tmp_path / "lap1.spmap"),
+    )
+    assert mapped["summary"]["tracked"] == 300
+    second = tmp_path / "lap2"
+    generate(SimRequest(second, "ideal", "tum", frames=300, seed=6))
+    run = run_slam(
+        binary,
+        second / "camera.yaml",
+        second,
+        tmp_path / "localised",
+        "--load-map",
+        str(tmp_path / "lap1.spmap"),
+        "--localize",
+        "--save-map",
+        str(tmp_path / "after.spmap"),
+    )
+    assert run["summary"]["tracked"] == 300 and run["summary"]["maps"] == 1
+    assert not any(f["keyframe"] for f in run["frames"])
+    assert run["summary"]["keyframes"] == mapped["summary"]["keyframes"]
+    assert (tmp_path / "after.spmap").read_bytes() == (tmp_path / "lap1.spmap").read_bytes()
+    errors = position_errors(second, tmp_path / "localised")
+    assert float(np.sqrt(np.mean(np.square(list(errors.values()))))) <= POSE_ERROR_M
+
+    refused = subprocess.run(
+        [
+            str(binary),
+            "--config",
+            str(second / "camera.yaml"),
+            "--dataset",
+            str(second),
+            "--out",
+            str(tmp_path / "x"),
+            "--load-map",
+            str(tmp_path / "lap1.spmap"),
+            "--set",
+            "place.vocabulary=''",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
+        cwd=ROOT,
+    )
+    assert (
+        refused.returncode == 1
+        and "made with vocabulary e86133463d0f91ce, this run's is none" in refused.stderr
+    )
