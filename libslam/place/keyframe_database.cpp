@@ -27,12 +27,20 @@ void KeyframeDatabase::erase(KeyframeId keyframe) {
 
 std::vector<PlaceCandidate> KeyframeDatabase::query(const BowVector& bow, const Neighbours& neighbours,
                                                     const PlaceQueryOptions& options, const Excluded& excluded) const {
-  std::map<KeyframeId, std::size_t> common;
+  // Shared words per keyframe, counted in a dense table (keyframe ids of a map are dense: they
+  // are handed out in order, culling leaves a few gaps): a map of counters cost 10x more at
+  // 10,000 keyframes (docs/BENCHMARKS.md).
+  if (vectors_.empty()) return {};
+  const KeyframeId first = vectors_.begin()->first;
+  std::vector<std::uint32_t> counts(static_cast<std::size_t>(vectors_.rbegin()->first - first + 1), 0);
   for (const auto& [word, weight] : bow.words) {
     if (word >= inverted_.size()) continue;
-    for (KeyframeId keyframe : inverted_[word]) {
-      if (!excluded || !excluded(keyframe)) ++common[keyframe];
-    }
+    for (KeyframeId keyframe : inverted_[word]) ++counts[static_cast<std::size_t>(keyframe - first)];
+  }
+  std::vector<std::pair<KeyframeId, std::size_t>> common;
+  for (std::size_t i = 0; i < counts.size(); ++i) {
+    const KeyframeId keyframe = first + static_cast<KeyframeId>(i);
+    if (counts[i] > 0 && (!excluded || !excluded(keyframe))) common.emplace_back(keyframe, counts[i]);
   }
   std::size_t most = 0;
   for (const auto& [keyframe, count] : common) most = std::max(most, count);

@@ -6,7 +6,9 @@
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
+#include <map>
 #include <random>
+#include <set>
 
 #include "place/keyframe_database.h"
 #include "place/vocabulary_io.h"
@@ -100,25 +102,39 @@ void BM_ScoreL1(benchmark::State& state) {
 }
 BENCHMARK(BM_ScoreL1)->Unit(benchmark::kMicrosecond);
 
-// A keyframe database of N keyframes (each the words of 1000 random descriptors in the full-size
-// vocabulary), queried with another such image: the relocalisation query as the map grows.
+// A keyframe database of N keyframes, queried with another image's words: the relocalisation
+// query as the map grows. Each image is 500 distinct words drawn uniformly from the default
+// vocabulary's 10^4 (real images share words more unevenly; uniform is the mid case), L1-normalised.
+sp::BowVector random_words(std::mt19937_64& rng) {
+  constexpr int kVocabularyWords = 10000, kImageWords = 500;
+  std::set<sp::WordId> words;
+  while (words.size() < kImageWords) words.insert(static_cast<sp::WordId>(rng() % kVocabularyWords));
+  sp::BowVector bow;
+  for (sp::WordId w : words) bow.words.emplace_back(w, 1.0 + static_cast<double>(rng() % 100) / 10.0);
+  sp::normalise_l1(bow);
+  return bow;
+}
+
+const sp::KeyframeDatabase& database_of(std::int64_t size) {
+  static std::map<std::int64_t, sp::KeyframeDatabase> built;
+  auto [it, inserted] = built.try_emplace(size);
+  if (inserted) {
+    std::mt19937_64 rng(3);
+    for (std::int64_t k = 0; k < size; ++k) it->second.add(k, random_words(rng));
+  }
+  return it->second;
+}
+
 void BM_DatabaseQuery(benchmark::State& state) {
-  const sp::Vocabulary vocabulary = sp::read_vocabulary_binary(files().binary);
-  std::mt19937_64 rng(3);
-  const auto random_image = [&] {
-    cv::Mat out(kFrameFeatures, sp::kDescriptorBytes, CV_8UC1);
-    for (int r = 0; r < out.rows; ++r) {
-      for (int c = 0; c < out.cols; ++c) out.at<std::uint8_t>(r, c) = static_cast<std::uint8_t>(rng());
-    }
-    return vocabulary.transform(out);
-  };
-  sp::KeyframeDatabase database;
-  for (std::int64_t k = 0; k < state.range(0); ++k) database.add(k, random_image());
-  const sp::BowVector query = random_image();
+  const sp::KeyframeDatabase& database = database_of(state.range(0));
+  std::mt19937_64 rng(4);
+  const sp::BowVector query = random_words(rng);
   const auto neighbours = [](sp::KeyframeId k, std::size_t count) {
     std::vector<sp::KeyframeId> out;  // a chain of covisible keyframes, as along a route
-    for (std::size_t i = 1; i <= count / 2; ++i)
-      out.insert(out.end(), {k - static_cast<sp::KeyframeId>(i), k + static_cast<sp::KeyframeId>(i)});
+    for (std::size_t i = 1; i <= count / 2; ++i) {
+      out.push_back(k - static_cast<sp::KeyframeId>(i));
+      out.push_back(k + static_cast<sp::KeyframeId>(i));
+    }
     return out;
   };
   for (auto _ : state) benchmark::DoNotOptimize(database.query(query, neighbours, sp::PlaceQueryOptions{}).size());
