@@ -71,24 +71,10 @@ def splice(source: Path, out: Path, pieces: list[tuple[int, int] | int]) -> list
 
 
 def run_slam(binary: Path, config: Path, dataset: Path, out: Path, *extra: str) -> dict:
-    result = subprocess.run(
-        [
-            str(binary),
-            "--config",
-            str(config),
-            "--dataset",
-            str(dataset),
-            "--out",
-            str(out),
-            "--sequential",
-            *extra,
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-        cwd=ROOT,
-    )
-    assert result.returncode == 0, result.stderr[-3000:]
+    """A --sequential run (test_slam_e2e.slam: fails the test on a non-zero exit); its run.json."""
+    from test_slam_e2e import slam
+
+    slam(binary, config, dataset, out, *extra)
     return json.loads((out / "run.json").read_text())
 
 

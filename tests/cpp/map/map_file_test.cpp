@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "map/map_file.h"
+#include "support/error_of.h"
 #include "support/temp_dir.h"
 
 namespace sp {
@@ -13,14 +14,7 @@ namespace {
 
 using testing::TempDir;
 
-std::string error_of(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using testing::error_of;
 
 std::string bytes(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);

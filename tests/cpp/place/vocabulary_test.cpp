@@ -14,6 +14,7 @@
 #include "place/vocabulary.h"
 #include "place/vocabulary_io.h"
 #include "place/vocabulary_training.h"
+#include "support/error_of.h"
 #include "support/temp_dir.h"
 
 namespace sp {
@@ -21,14 +22,7 @@ namespace {
 
 using testing::TempDir;
 
-std::string error_of(const std::function<void()>& action) {
-  try {
-    action();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "no error";
-}
+using testing::error_of;
 
 constexpr std::uint64_t kOnes = ~std::uint64_t{0};
 const PackedDescriptor kZeros{0, 0, 0, 0};
