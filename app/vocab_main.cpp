@@ -6,11 +6,11 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include <cinttypes>
 #include <cstdio>
 
 #include "core/error.h"
 #include "core/stopwatch.h"
+#include "core/strings.h"
 #include "guarded_main.h"
 #include "io/trajectory.h"
 #include "place/vocabulary_io.h"
@@ -50,19 +50,13 @@ const std::map<std::string, sp::Weighting> kWeightings{{"tf-idf", sp::Weighting:
                                                        {"idf", sp::Weighting::Idf},
                                                        {"binary", sp::Weighting::Binary}};
 
-std::string hex(std::uint64_t value) {
-  char text[17];
-  std::snprintf(text, sizeof text, "%016" PRIx64, value);
-  return text;
-}
-
 void print_description(const sp::Vocabulary& vocabulary) {
   std::printf(
       "k:          %d\nL:          %d\nnodes:      %zu\nwords:      %zu\nweighting:  %s\nscoring:    %s\n"
       "checksum:   %s\n",
       vocabulary.branching(), vocabulary.levels(), vocabulary.node_count(), vocabulary.word_count(),
       sp::weighting_name(vocabulary.weighting()), sp::scoring_name(vocabulary.scoring()),
-      hex(vocabulary.checksum()).c_str());
+      sp::hex64(vocabulary.checksum()).c_str());
 }
 
 std::vector<sp::VocabularySource> training_sources(const TrainArguments& args) {
@@ -125,7 +119,7 @@ int retrieval(const RetrievalArguments& args) {
   nlohmann::ordered_json out{{"format", "stillpoint-retrieval"},
                              {"version", 1},
                              {"vocabulary", args.vocabulary},
-                             {"checksum", hex(vocabulary.checksum())},
+                             {"checksum", sp::hex64(vocabulary.checksum())},
                              {"words", vocabulary.word_count()},
                              {"database_dataset", args.database},
                              {"query_dataset", args.queries.empty() ? args.database : args.queries},
@@ -150,7 +144,7 @@ int convert(const ConvertArguments& args) {
   sp::save_vocabulary(vocabulary, args.out, format);
   std::printf("%s (%s) -> %s (%s), %zu words, checksum %s\n", args.in.c_str(),
               sp::format_name(sp::detect_vocabulary_format(args.in)), args.out.c_str(), sp::format_name(format),
-              vocabulary.word_count(), hex(vocabulary.checksum()).c_str());
+              vocabulary.word_count(), sp::hex64(vocabulary.checksum()).c_str());
   return 0;
 }
 

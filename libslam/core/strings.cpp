@@ -1,5 +1,7 @@
 #include "core/strings.h"
 
+#include <cstdio>
+
 #include <algorithm>
 
 namespace sp {
@@ -43,6 +45,12 @@ std::string join(const std::vector<std::string>& items, const std::string& separ
     out += items[i];
   }
   return out;
+}
+
+std::string hex64(std::uint64_t value) {
+  char text[17];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(value));
+  return text;
 }
 
 }  // namespace sp

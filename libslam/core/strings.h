@@ -1,5 +1,6 @@
 #pragma once
 // Small string helpers used for messages.
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -14,5 +15,8 @@ std::string closest_match(const std::string& word, const std::vector<std::string
 
 // "a, b, c"
 std::string join(const std::vector<std::string>& items, const std::string& separator = ", ");
+
+// A 64-bit value as 16 lower-case hex digits (checksums of vocabularies and maps).
+std::string hex64(std::uint64_t value);
 
 }  // namespace sp

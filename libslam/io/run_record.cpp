@@ -117,19 +117,20 @@ std::string run_record_json(const RunRecord& record) {
 
 double lost_seconds(const std::vector<FrameRecord>& frames) {
   double total = 0.0;
-  std::optional<double> lost_since;  // stamp of the last tracked frame before a loss
-  std::optional<double> last_tracked;
+  bool tracked_once = false, lost = false;
+  double last_tracked = 0.0;  // stamp of the last tracked frame (the start of a loss)
   for (const FrameRecord& frame : frames) {
     const double t = frame.stamp.seconds();
     if (frame.state == "OK") {
-      if (lost_since) total += t - *lost_since;
-      lost_since.reset();
+      if (lost) total += t - last_tracked;
+      lost = false;
+      tracked_once = true;
       last_tracked = t;
-    } else if (last_tracked && !lost_since) {
-      lost_since = last_tracked;
+    } else {
+      lost = lost || tracked_once;
     }
   }
-  if (lost_since && !frames.empty()) total += frames.back().stamp.seconds() - *lost_since;
+  if (lost) total += frames.back().stamp.seconds() - last_tracked;
   return total;
 }
 

@@ -29,6 +29,18 @@ void write_file_atomically(const std::filesystem::path& path, const std::string&
   if (error) throw Error(path.string() + ": cannot move the finished file into place: " + error.message());
 }
 
+std::string read_file_bytes(const std::filesystem::path& path, const std::string& what) {
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(path, error)) throw Error(path.string() + ": no such " + what);
+  const auto size = std::filesystem::file_size(path, error);
+  std::ifstream in(path, std::ios::binary);
+  if (error || !in) throw Error(path.string() + ": cannot open the " + what);
+  std::string data(size, '\0');
+  if (size > 0 && !in.read(data.data(), static_cast<std::streamsize>(size)))
+    throw Error(path.string() + ": read failed");
+  return data;
+}
+
 void write_tum_trajectory(const std::filesystem::path& path, const std::vector<StampedPose>& poses) {
   std::ostringstream out;
   char buffer[256];

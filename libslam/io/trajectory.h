@@ -26,5 +26,7 @@ std::vector<StampedPose> read_tum_trajectory(const std::filesystem::path& path);
 
 // Writes `text` to `path` atomically (temporary file + rename).
 void write_file_atomically(const std::filesystem::path& path, const std::string& text);
+// The whole file as bytes; throws Error "<path>: no such <what>" or naming the failed read.
+std::string read_file_bytes(const std::filesystem::path& path, const std::string& what);
 
 }  // namespace sp

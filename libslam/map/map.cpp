@@ -52,6 +52,18 @@ const KeyFrame* Map::keyframe(Id id) const {
   const auto it = keyframes_.find(id);
   return it == keyframes_.end() ? nullptr : &it->second;
 }
+std::vector<Id> Map::points_seen_by(const std::set<Id>& keyframe_ids) const {
+  std::set<Id> seen;
+  for (Id id : keyframe_ids) {
+    const KeyFrame* k = keyframe(id);
+    if (!k) continue;
+    for (Id point : k->points) {
+      if (point != kNoId) seen.insert(point);
+    }
+  }
+  return {seen.begin(), seen.end()};
+}
+
 std::vector<PlaceCandidate> Map::place_candidates(const BowVector& bow, const PlaceQueryOptions& options,
                                                   const KeyframeDatabase::Excluded& excluded) const {
   return places_.query(

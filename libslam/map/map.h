@@ -98,6 +98,8 @@ class Map {
   const std::map<Id, MapPoint>& points() const { return points_; }
   // The `count` keyframes sharing most points with `id`, best first (ties by id).
   std::vector<Id> best_covisible(Id id, std::size_t count) const;
+  // The map points the given keyframes observe, each once, in id order (a local map).
+  std::vector<Id> points_seen_by(const std::set<Id>& keyframes) const;
   // The keyframes that look like the place `bow` shows (see place/keyframe_database.h), grouped
   // over covisible keyframes; `excluded` may be empty.
   std::vector<PlaceCandidate> place_candidates(const BowVector& bow, const PlaceQueryOptions& options,

@@ -7,6 +7,8 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/strings.h"
+#include "io/trajectory.h"
 
 static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "map files are little-endian");
 
@@ -259,11 +261,7 @@ MapPoint get_point(Reader& r) {
 }
 
 void check_context(const std::filesystem::path& path, const MapContext& found, const MapContext& expected) {
-  const auto hex = [](std::uint64_t v) {
-    char text[17];
-    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(v));
-    return std::string(v == 0 ? "none" : text);
-  };
+  const auto hex = [](std::uint64_t v) { return v == 0 ? std::string("none") : hex64(v); };
   if (found.vocabulary != expected.vocabulary) {
     throw Error(path.string() + ": made with vocabulary " + hex(found.vocabulary) + ", this run's is " +
                 hex(expected.vocabulary) +
@@ -282,17 +280,6 @@ void check_context(const std::filesystem::path& path, const MapContext& found, c
                 std::to_string(expected.width) + "x" + std::to_string(expected.height) + ", baseline " +
                 std::to_string(expected.baseline) + ")");
   }
-}
-
-std::string read_file(const std::filesystem::path& path) {
-  std::error_code error;
-  if (!std::filesystem::is_regular_file(path, error)) throw Error(path.string() + ": no such map file");
-  std::ifstream in(path, std::ios::binary);
-  std::string data(std::filesystem::file_size(path), '\0');
-  if (!data.empty() && !in.read(data.data(), static_cast<std::streamsize>(data.size()))) {
-    throw Error(path.string() + ": read failed");
-  }
-  return data;
 }
 
 }  // namespace
@@ -315,20 +302,11 @@ void save_atlas(const Atlas& atlas, const MapContext& context, const std::filesy
     for (const auto& [id, point] : map.points()) put_point(w, point);
   }
   w.put(digest(w.text().data(), w.text().size()));
-  const std::filesystem::path partial = path.string() + ".partial";
-  {
-    std::ofstream out(partial, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error(partial.string() + ": cannot open for writing");
-    out.write(w.text().data(), static_cast<std::streamsize>(w.text().size()));
-    if (!out) throw Error(partial.string() + ": write failed");
-  }
-  std::error_code error;
-  std::filesystem::rename(partial, path, error);
-  if (error) throw Error(path.string() + ": cannot move the finished file into place: " + error.message());
+  write_file_atomically(path, w.text());
 }
 
 void load_atlas(const std::filesystem::path& path, const MapContext& expected, Atlas& atlas) {
-  const std::string data = read_file(path);
+  const std::string data = read_file_bytes(path, "map file");
   if (data.size() < sizeof kMapMagic || std::memcmp(data.data(), kMapMagic, sizeof kMapMagic) != 0) {
     throw Error(path.string() + ": not a Stillpoint map file (it does not start with SPMAP)");
   }

@@ -18,22 +18,6 @@ namespace {
 
 // ---- whole-file reads -------------------------------------------------------------------------
 
-std::string read_whole_file(const std::filesystem::path& path) {
-  std::error_code error;
-  if (!std::filesystem::is_regular_file(path, error)) {
-    throw Error(path.string() + ": no such vocabulary file");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path.string() + ": cannot open the vocabulary file");
-  const auto size = std::filesystem::file_size(path, error);
-  if (error) throw Error(path.string() + ": cannot read its size: " + error.message());
-  std::string data(size, '\0');
-  if (size > 0 && !in.read(data.data(), static_cast<std::streamsize>(size))) {
-    throw Error(path.string() + ": read failed");
-  }
-  return data;
-}
-
 // ---- DBoW2 text ---------------------------------------------------------------------------------
 
 class TextCursor {
@@ -262,7 +246,7 @@ void save_vocabulary(const Vocabulary& vocabulary, const std::filesystem::path& 
 }
 
 Vocabulary read_dbow2_text(const std::filesystem::path& path) {
-  const std::string text = read_whole_file(path);
+  const std::string text = read_file_bytes(path, "vocabulary file");
   if (text.find('\0') != std::string::npos) {
     throw Error(path.string() + ": not a DBoW2 text vocabulary (it holds binary data) nor a Stillpoint binary one");
   }
@@ -304,7 +288,7 @@ void write_dbow2_text(const Vocabulary& vocabulary, const std::filesystem::path&
 }
 
 Vocabulary read_vocabulary_binary(const std::filesystem::path& path) {
-  const std::string data = read_whole_file(path);
+  const std::string data = read_file_bytes(path, "vocabulary file");
   const BinaryHeader header = read_binary_header(path, data);
   std::vector<VocabularyNode> nodes(static_cast<std::size_t>(header.nodes));
   const char* record = data.data() + kHeaderBytes;

@@ -151,13 +151,12 @@ std::string describe_place(const PlaceOptions& options) {
   }
   const Stopwatch time;
   const Vocabulary vocabulary = load_vocabulary(options.vocabulary.value);
-  char checksum[17];
-  std::snprintf(checksum, sizeof checksum, "%016llx", static_cast<unsigned long long>(vocabulary.checksum()));
   std::ostringstream out;
   out << "vocabulary:   " << options.vocabulary.value.string() << " ("
       << format_name(detect_vocabulary_format(options.vocabulary.value)) << ", loaded in " << std::fixed
       << std::setprecision(1) << time.milliseconds() << " ms: " << vocabulary.word_count() << " words, k "
-      << vocabulary.branching() << ", L " << vocabulary.levels() << ", checksum " << checksum << ")\n";
+      << vocabulary.branching() << ", L " << vocabulary.levels() << ", checksum " << hex64(vocabulary.checksum())
+      << ")\n";
   return out.str();
 }
 

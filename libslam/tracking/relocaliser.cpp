@@ -31,17 +31,10 @@ Relocaliser::Relocaliser(const PlaceOptions& options, const PoseSearch& search, 
     : options_(options), search_(search), local_keyframes_(local_keyframes) {}
 
 std::vector<Id> Relocaliser::candidate_local_map(const Map& map, const KeyFrame& candidate) const {
-  std::set<Id> points;
-  std::vector<Id> keyframes = map.best_covisible(candidate.id, static_cast<std::size_t>(local_keyframes_));
-  keyframes.push_back(candidate.id);
-  for (Id id : keyframes) {
-    const KeyFrame* k = map.keyframe(id);
-    if (!k) continue;
-    for (Id point : k->points) {
-      if (point != kNoId) points.insert(point);
-    }
-  }
-  return {points.begin(), points.end()};
+  const std::vector<Id> covisible = map.best_covisible(candidate.id, static_cast<std::size_t>(local_keyframes_));
+  std::set<Id> keyframes(covisible.begin(), covisible.end());
+  keyframes.insert(candidate.id);
+  return map.points_seen_by(keyframes);
 }
 
 bool Relocaliser::verify(const TrackingFrame& frame, const Map& map, const KeyFrame& candidate,

@@ -100,15 +100,7 @@ std::vector<Id> Tracker::local_points(const Map& map, const std::vector<Id>& mat
     for (Id other : map.best_covisible(keyframe, static_cast<std::size_t>(options_.local_keyframes)))
       keyframes.insert(other);
   }
-  std::set<Id> points;
-  for (Id keyframe : keyframes) {
-    const KeyFrame* k = map.keyframe(keyframe);
-    if (!k) continue;
-    for (Id id : k->points) {
-      if (id != kNoId) points.insert(id);
-    }
-  }
-  return {points.begin(), points.end()};
+  return map.points_seen_by(keyframes);
 }
 
 bool Tracker::need_keyframe(const TrackingFrame& frame, const Map& map, const std::vector<Id>& matched) const {
