@@ -70,7 +70,9 @@ std::vector<StampedPose> read_tum_trajectory(const std::filesystem::path& path) 
       char* end = nullptr;
       v[i] = std::strtod(text.c_str(), &end);
       if (!end || *end != '\0' || !std::isfinite(v[i])) {
-        throw DatasetError(where + "'" + text + "' is not a finite number");
+        std::string message = where;
+        message += "'" + text + "' is not a finite number";
+        throw DatasetError(message);
       }
     }
     const Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
