@@ -70,7 +70,43 @@ ordered_json summary_json(const RunRecordSummary& s) {
           {"maps", s.maps},           {"main_map", s.main_map},
           {"losses", s.losses},       {"skipped_frames", s.skipped_frames},
           {"seconds", s.seconds},     {"relocalisations", s.relocalisations},
-          {"returns", s.returns},     {"lost_seconds", s.lost_seconds}};
+          {"returns", s.returns},     {"lost_seconds", s.lost_seconds},
+          {"loops", s.loops}};
+}
+
+ordered_json global_ba_json(const std::optional<GlobalBaRecord>& g) {
+  if (!g) return nullptr;
+  return {{"applied", g->applied},
+          {"keyframes", g->keyframes},
+          {"points", g->points},
+          {"observations", g->observations},
+          {"propagated_keyframes", g->propagated},
+          {"times_ms", {{"solve", g->solve_ms}, {"apply", g->apply_ms}}}};
+}
+
+ordered_json loops_json(const std::vector<LoopRecord>& loops) {
+  ordered_json out = ordered_json::array();
+  for (const LoopRecord& l : loops) {
+    out.push_back({{"frame", l.frame},
+                   {"map", l.map},
+                   {"keyframe", l.keyframe},
+                   {"candidate", l.candidate},
+                   {"candidate_frame", l.candidate_frame},
+                   {"score", l.score},
+                   {"word_matches", l.word_matches},
+                   {"ransac_inliers", l.ransac_inliers},
+                   {"inliers", l.inliers},
+                   {"confirmations", l.confirmations},
+                   {"window", l.window},
+                   {"fused_points", l.fused},
+                   {"new_observations", l.new_observations},
+                   {"loop_links", l.loop_links},
+                   {"graph", {{"keyframes", l.graph_keyframes}, {"edges", l.graph_edges}}},
+                   {"correction", {{"translation_m", l.translation_m}, {"rotation_deg", l.rotation_deg}}},
+                   {"times_ms", {{"detect", l.detect_ms}, {"correct", l.correct_ms}}},
+                   {"global_ba", global_ba_json(l.global_ba)}});
+  }
+  return out;
 }
 
 // One line per frame and keyframe record, so the file reads (and diffs) line by line.
@@ -105,6 +141,7 @@ std::string run_record_json(const RunRecord& record) {
                           {"config", record.config_text},
                           {"summary", summary_json(record.summary)},
                           {"map_links", links_json(record.links)},
+                          {"loops", loops_json(record.loops)},
                           {"skipped", record.skipped}};
   std::string out = "{";
   for (const auto& [key, value] : head.items()) out += "\n  " + ordered_json(key).dump() + ": " + value.dump() + ",";

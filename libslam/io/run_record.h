@@ -59,6 +59,27 @@ struct KeyframeRecord {
   double ba_ms = 0, total_ms = 0;
 };
 
+// Global bundle adjustment after a loop correction.
+struct GlobalBaRecord {
+  bool applied = false;  // false: aborted by a newer loop (or the run ended first)
+  std::size_t keyframes = 0, points = 0, observations = 0, propagated = 0;
+  double solve_ms = 0, apply_ms = 0;
+};
+
+// One loop closed (loop/loop_closer.h).
+struct LoopRecord {
+  std::size_t frame = 0;  // the frame the loop's keyframe was made from
+  std::size_t map = 0;
+  std::int64_t keyframe = -1, candidate = -1;
+  std::size_t candidate_frame = 0;  // the frame the candidate keyframe was made from
+  double score = 0.0;
+  std::size_t word_matches = 0, ransac_inliers = 0, inliers = 0, confirmations = 0;
+  std::size_t window = 0, fused = 0, new_observations = 0, loop_links = 0, graph_keyframes = 0, graph_edges = 0;
+  double translation_m = 0.0, rotation_deg = 0.0;  // the keyframe's correction
+  double detect_ms = 0, correct_ms = 0;
+  std::optional<GlobalBaRecord> global_ba;  // null: global BA off
+};
+
 struct RunRecordSummary {
   std::size_t frames = 0, tracked = 0, keyframes = 0, points = 0, maps = 0, main_map = 0, losses = 0;
   std::size_t skipped_frames = 0;
@@ -66,6 +87,7 @@ struct RunRecordSummary {
   std::size_t relocalisations = 0;  // successful ones
   std::size_t returns = 0;          // relocalisations into an older map (a map started after a loss found its way back)
   double lost_seconds = 0.0;        // time between losing track and tracking again (or the end), summed
+  std::size_t loops = 0;            // loops closed
 };
 
 // Tracking left map `from` for map `to` at frame `frame` (relocalised into an older map).
@@ -85,6 +107,7 @@ struct RunRecord {
   std::vector<FrameRecord> frames;
   std::vector<KeyframeRecord> keyframes;
   std::vector<MapLinkRecord> links;
+  std::vector<LoopRecord> loops;
 };
 
 // Seconds without tracking after it had started: from the last tracked frame before each loss to

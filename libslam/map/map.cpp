@@ -179,6 +179,9 @@ void Map::erase_keyframe(Id keyframe_id) {
   for (const auto& [other, weight] : k->covisible) {
     if (KeyFrame* o = keyframe(other)) o->covisible.erase(keyframe_id);
   }
+  for (Id other : k->loop_edges) {
+    if (KeyFrame* o = keyframe(other)) o->loop_edges.erase(keyframe_id);
+  }
   const Id parent = k->parent;
   for (auto& [id, other] : keyframes_) {
     if (other.parent == keyframe_id) other.parent = parent;

@@ -61,6 +61,8 @@ struct KeyFrame {
   // with words is in its map's keyframe database.
   BowVector bow;
   FeatureVector words;
+  // Keyframes joined to this one by a loop closure (both directions); essential-graph edges.
+  std::set<Id> loop_edges;
   Eigen::Vector3d centre() const { return T_cw.inverse().translation(); }
   bool is_dynamic(std::size_t keypoint) const { return keypoint < dynamic.size() && dynamic[keypoint] != 0; }
 };
@@ -105,6 +107,11 @@ class Map {
   std::vector<PlaceCandidate> place_candidates(const BowVector& bow, const PlaceQueryOptions& options,
                                                const KeyframeDatabase::Excluded& excluded = {}) const;
   std::size_t indexed_keyframes() const { return places_.size(); }
+  // Counts the corrections that moved the map as a whole (loop closure, global BA). Work done on a
+  // copy taken before a correction (local BA) must not be written back after it; tracking re-bases
+  // its motion model on its reference keyframe. Read and raised under the map's mutex.
+  std::uint64_t corrections() const { return corrections_; }
+  void note_correction() { ++corrections_; }
 
   std::shared_mutex& mutex() const { return mutex_; }
 
@@ -114,6 +121,7 @@ class Map {
   KeyframeDatabase places_;
   Id next_keyframe_ = 0;
   Id next_point_ = 0;
+  std::uint64_t corrections_ = 0;
   mutable std::shared_mutex mutex_;
 };
 

@@ -9,7 +9,7 @@
 #include "core/stopwatch.h"
 #include "feature/matcher.h"
 #include "map/projection.h"
-#include "optim/bundle_adjustment.h"
+#include "mapping/ba_problem.h"
 #include "optim/pose_optimizer.h"
 #include "optim/triangulation.h"
 
@@ -200,72 +200,9 @@ std::size_t LocalMapper::fuse(Id keyframe, Map& map) {
 
 namespace {
 
-// Local BA as plain data: the keyframes optimised (first in `poses`), those held fixed, the points
-// and their observations, with the (point, keyframe) of each observation for the write-back.
-struct LocalBaProblem {
-  std::vector<Id> local_ids, fixed_ids, point_ids;
-  std::vector<BaPose> poses;
-  std::vector<Eigen::Vector3d> points;
-  std::vector<BaObservation> observations;
-  std::vector<std::pair<Id, Id>> observation_keys;  // (point, keyframe)
-};
-
-// Under the map's shared lock: the keyframe and its best covisible ones (ba_window), their points,
-// and every other keyframe that sees those points, held fixed.
-LocalBaProblem collect_local_ba(Id keyframe, const Map& map, int window, const std::vector<double>& scales) {
-  LocalBaProblem problem;
-  problem.local_ids.push_back(keyframe);
-  for (Id other : map.best_covisible(keyframe, static_cast<std::size_t>(window - 1)))
-    problem.local_ids.push_back(other);
-  std::sort(problem.local_ids.begin(), problem.local_ids.end());
-  std::set<Id> point_set;
-  for (Id id : problem.local_ids) {
-    for (Id p : map.keyframe(id)->points) {
-      if (p != kNoId && map.point(p)) point_set.insert(p);
-    }
-  }
-  problem.point_ids.assign(point_set.begin(), point_set.end());
-  std::set<Id> fixed_set;
-  for (Id p : problem.point_ids) {
-    for (const auto& observation : map.point(p)->observations) {
-      if (!std::binary_search(problem.local_ids.begin(), problem.local_ids.end(), observation.first)) {
-        fixed_set.insert(observation.first);
-      }
-    }
-  }
-  problem.fixed_ids.assign(fixed_set.begin(), fixed_set.end());
-  const Id first = map.keyframes().begin()->first;
-  std::map<Id, std::size_t> pose_index;
-  for (Id id : problem.local_ids) {
-    pose_index[id] = problem.poses.size();
-    problem.poses.push_back({map.keyframe(id)->T_cw, id == first});
-  }
-  for (Id id : problem.fixed_ids) {
-    pose_index[id] = problem.poses.size();
-    problem.poses.push_back({map.keyframe(id)->T_cw, true});
-  }
-  if (problem.fixed_ids.empty() && !problem.poses.front().fixed) problem.poses.front().fixed = true;  // the gauge
-  for (std::size_t n = 0; n < problem.point_ids.size(); ++n) {
-    const MapPoint* p = map.point(problem.point_ids[n]);
-    problem.points.push_back(p->position);
-    for (const auto& [kf, keypoint] : p->observations) {
-      const KeyFrame* k = map.keyframe(kf);
-      if (!k) continue;
-      const auto i = static_cast<std::size_t>(keypoint);
-      Measurement m;
-      m.uv = k->features.undistorted[i];
-      m.right_u = k->depth.has(i) ? k->depth.right_u[i] : -1.0;
-      m.sigma = scales[static_cast<std::size_t>(k->features.keypoints[i].octave)];
-      problem.observations.push_back({pose_index[kf], n, m});
-      problem.observation_keys.emplace_back(problem.point_ids[n], kf);
-    }
-  }
-  return problem;
-}
-
 // Under the map's exclusive lock: the optimised poses and points, the outlier observations removed
 // (and points left without any erased). Returns the outliers removed.
-std::size_t write_back_local_ba(const LocalBaProblem& problem, const BaResult& result, Map& map,
+std::size_t write_back_local_ba(const BaProblem& problem, const BaResult& result, Map& map,
                                 const std::vector<double>& scales) {
   for (std::size_t i = 0; i < problem.local_ids.size(); ++i) {
     if (KeyFrame* k = map.keyframe(problem.local_ids[i]); k && !problem.poses[i].fixed) k->T_cw = result.poses[i];
@@ -299,15 +236,22 @@ std::size_t write_back_local_ba(const LocalBaProblem& problem, const BaResult& r
 }  // namespace
 
 std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>* stop) {
-  LocalBaProblem problem;
+  BaProblem problem;
+  std::uint64_t corrections = 0;
   {
     std::shared_lock lock(map.mutex());
     if (!map.keyframe(keyframe)) return 0;
-    problem = collect_local_ba(keyframe, map, options_.ba_window, scales_);
+    std::vector<Id> window{keyframe};
+    for (Id other : map.best_covisible(keyframe, static_cast<std::size_t>(options_.ba_window - 1)))
+      window.push_back(other);
+    problem = collect_ba_problem(map, std::move(window), scales_);
+    corrections = map.corrections();
   }
   if (problem.observations.empty()) return 0;
   const BaResult result = bundle_adjust(problem.poses, problem.points, problem.observations, model_, BaOptions{}, stop);
   std::unique_lock lock(map.mutex());
+  // A loop correction or global BA moved the map meanwhile: this result belongs to the old frame.
+  if (map.corrections() != corrections) return 0;
   return write_back_local_ba(problem, result, map, scales_);
 }
 
@@ -317,7 +261,7 @@ std::size_t LocalMapper::cull_keyframes(Id keyframe, Map& map) {
   for (Id candidate : map.best_covisible(keyframe, static_cast<std::size_t>(options_.ba_window))) {
     if (candidate == first || candidate == keyframe) continue;
     const KeyFrame* k = map.keyframe(candidate);
-    if (!k) continue;
+    if (!k || !k->loop_edges.empty()) continue;  // a loop closure's anchor stays (essential graph)
     std::size_t total = 0, redundant = 0;
     for (std::size_t i = 0; i < k->points.size(); ++i) {
       const MapPoint* p = k->points[i] == kNoId ? nullptr : map.point(k->points[i]);
@@ -333,12 +277,13 @@ std::size_t LocalMapper::cull_keyframes(Id keyframe, Map& map) {
       redundant += observers >= options_.redundant_observers ? 1 : 0;
     }
     if (total == 0 || redundant < options_.redundant_fraction * total) continue;
-    Id parent = k->parent;
-    if (!map.keyframe(parent)) {
-      const std::vector<Id> best = map.best_covisible(candidate, 1);
-      parent = best.empty() ? first : best.front();
-    }
-    retired_[candidate] = {parent, k->T_cw * map.keyframe(parent)->T_cw.inverse()};
+    // Frames tracked against the culled keyframe follow the keyframe that shares most of its points
+    // (its geometry), not its spanning-tree parent: after a loop correction the two can differ by the
+    // drift between them, and the frames belong with the points they were tracked on.
+    const std::vector<Id> best = map.best_covisible(candidate, 1);
+    Id anchor = best.empty() ? k->parent : best.front();
+    if (!map.keyframe(anchor)) anchor = first;
+    retired_[candidate] = {anchor, k->T_cw * map.keyframe(anchor)->T_cw.inverse()};
     map.erase_keyframe(candidate);
     ++culled;
   }

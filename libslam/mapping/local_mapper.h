@@ -39,8 +39,9 @@ class LocalMapper {
               std::vector<double> scales);
   // stop: raised by the caller when a newer keyframe is waiting; local BA then ends early.
   MappingStats process(Id keyframe, Map& map, const std::atomic<bool>* stop = nullptr);
-  // Keyframes culled so far with their pose relative to their parent (T_kp = T_kw * T_pw^-1), so
-  // frames that referred to them can still be placed.
+  // Keyframes culled so far with their pose relative to an anchor keyframe (T_ka = T_kw * T_aw^-1;
+  // the anchor: the keyframe sharing most of their points), so frames that referred to them can
+  // still be placed.
   const std::map<Id, std::pair<Id, SE3>>& retired() const { return retired_; }
 
  private:

@@ -1,6 +1,6 @@
 #pragma once
 // The whole run configuration: one YAML file with one section per module. Sections not listed
-// here (loop, output) arrive with the modules that own them; until then such a key is reported as
+// here (output) arrive with the modules that own them; until then such a key is reported as
 // unknown, like any other.
 #include <filesystem>
 #include <string>
@@ -10,6 +10,7 @@
 #include "dynamic/dynamic_options.h"
 #include "feature/orb_options.h"
 #include "io/dataset_options.h"
+#include "loop/loop_options.h"
 #include "mapping/mapping_options.h"
 #include "place/place_options.h"
 #include "tracking/tracking_options.h"
@@ -24,6 +25,7 @@ struct SlamConfig {
   TrackingOptions tracking;
   MappingOptions mapping;
   PlaceOptions place;
+  LoopOptions loop;
 
   template <class V>
   void visit(V& v) {
@@ -34,6 +36,7 @@ struct SlamConfig {
     v.section("tracking", tracking, "frame tracking and keyframe decisions");
     v.section("mapping", mapping, "local mapping: culling, triangulation, local BA");
     v.section("place", place, "place recognition: vocabulary, keyframe database, relocalisation");
+    v.section("loop", loop, "loop closing: detection, verification, essential graph, global BA");
   }
   void check(Issues&, const std::string&) const {}
 };

@@ -15,6 +15,7 @@
 #include "place/vocabulary_io.h"
 #include "system/dataset_check.h"
 #include "system/frame_preparation.h"
+#include "system/loop_stage.h"
 #include "system/mapping_stage.h"
 #include "system/run_outputs.h"
 #include "system/stage_runners.h"
@@ -94,7 +95,10 @@ class SlamPipeline {
         vocabulary_(load_place_vocabulary(config.place)),
         tracking_(config, geometry_, extractor_.scales(), vocabulary_ ? &*vocabulary_ : nullptr, atlas_, poses_,
                   masker_.get()),
-        mapping_(config.mapping, geometry_, extractor_.scales(), atlas_) {
+        mapping_(config.mapping, geometry_, extractor_.scales(), atlas_),
+        loop_(config, geometry_, extractor_.scales(), atlas_, vocabulary_.has_value() && !options.localize,
+              !options.sequential) {
+    if (config.loop.enabled && !vocabulary_) spdlog::warn("loop.enabled needs place.vocabulary: no loop closing");
     if (options.localize && options.load_map.empty())
       throw Error("--localize needs --load-map (the map to localise in)");
     if (!options.load_map.empty()) {
@@ -130,6 +134,7 @@ class SlamPipeline {
   const std::optional<Vocabulary> vocabulary_;
   TrackingStage tracking_;
   MappingStage mapping_;
+  LoopStage loop_;
   std::vector<FrameRecord> records_;
   Stopwatch started_;
   std::string stop_reason_;  // why the run ended early; empty when it ran to the end
@@ -218,13 +223,15 @@ RunRecord SlamPipeline::record(const RunSummary& summary) const {
     record.summary.relocalisations += frame.relocalisation && frame.relocalisation->success ? 1 : 0;
   }
   record.keyframes = mapping_.records();
+  record.loops = loop_.records();
+  record.summary.loops = record.loops.size();
   return record;
 }
 
 RunSummary SlamPipeline::run() {
   std::exception_ptr error;
   {
-    StageRunners runners = make_stage_runners(!options_.sequential, reader_, mapping_);
+    StageRunners runners = make_stage_runners(!options_.sequential, reader_, mapping_, loop_);
     try {
       run_frames(runners);
       runners.mapping->finish();  // local mapping maps what is still queued, then stops

@@ -1,5 +1,7 @@
 #include "system/stage_runners.h"
 
+#include <functional>
+
 namespace sp {
 
 namespace {
@@ -59,65 +61,111 @@ class PrefetchingFeed final : public FrameFeed {
   std::thread thread_;
 };
 
-class InlineMapping final : public MappingRunner {
+class InlineKeyframes final : public MappingRunner {
  public:
-  explicit InlineMapping(MappingStage& stage) : stage_(stage) {}
-  void submit(const KeyframeJob& job) override { stage_.process(job, nullptr, 0); }
+  InlineKeyframes(MappingStage& mapping, LoopStage& loop) : mapping_(mapping), loop_(loop) {}
+  void submit(const KeyframeJob& job) override {
+    mapping_.process(job, nullptr, 0);
+    loop_.process(job);
+  }
   std::size_t waiting() const override { return 0; }
-  void finish() override {}
+  void finish() override { loop_.finish(); }
 
  private:
-  MappingStage& stage_;
+  MappingStage& mapping_;
+  LoopStage& loop_;
 };
 
-class MappingThread final : public MappingRunner {
+// A stage in its own thread behind a bounded, closable queue of keyframes; `work` gets each job
+// and the queue (to see whether newer jobs wait). An error ends the thread and is rethrown by
+// finish() (and by the next push).
+class KeyframeWorker {
  public:
-  explicit MappingThread(MappingStage& stage) : stage_(stage), queue_(kKeyframeQueue) {
-    thread_ = std::thread([this] { work(); });
+  using Work = std::function<void(const KeyframeJob&, const BoundedQueue<KeyframeJob>&)>;
+  KeyframeWorker(std::size_t capacity, Work work) : queue_(capacity), work_(std::move(work)) {
+    thread_ = std::thread([this] { run(); });
   }
-  ~MappingThread() override {
+  ~KeyframeWorker() {
     queue_.close();
     if (thread_.joinable()) thread_.join();
   }
-  MappingThread(const MappingThread&) = delete;
-  MappingThread& operator=(const MappingThread&) = delete;
+  KeyframeWorker(const KeyframeWorker&) = delete;
+  KeyframeWorker& operator=(const KeyframeWorker&) = delete;
 
-  void submit(const KeyframeJob& job) override {
-    if (!queue_.push(job)) finish();  // closed: the mapping thread failed, and finish() rethrows
+  void push(const KeyframeJob& job) {
+    if (!queue_.push(job)) finish();  // closed: the thread failed, and finish() rethrows
   }
-  std::size_t waiting() const override { return queue_.size(); }
-  void finish() override {
+  std::size_t waiting() const { return queue_.size(); }
+  void finish() {
     queue_.close();
     if (thread_.joinable()) thread_.join();
     if (error_) std::rethrow_exception(std::exchange(error_, nullptr));
   }
 
  private:
-  void work() {
+  void run() {
     try {
-      while (auto job = queue_.pop()) stage_.process(*job, &queue_.has_waiting(), queue_.size());
+      while (auto job = queue_.pop()) work_(*job, queue_);
     } catch (...) {
       error_ = std::current_exception();
       queue_.close();
     }
   }
 
-  MappingStage& stage_;
   BoundedQueue<KeyframeJob> queue_;
+  Work work_;
   std::exception_ptr error_;
   std::thread thread_;
 };
 
+// Local mapping and loop closing each in their own thread: a keyframe goes to loop closing once
+// local mapping is done with it.
+class KeyframeThreads final : public MappingRunner {
+ public:
+  KeyframeThreads(MappingStage& mapping, LoopStage& loop)
+      : loop_(loop),
+        loop_worker_(kKeyframeQueue, [&loop](const KeyframeJob& job, const auto&) { loop.process(job); }),
+        mapping_worker_(kKeyframeQueue,
+                        [this, &mapping](const KeyframeJob& job, const BoundedQueue<KeyframeJob>& queue) {
+                          mapping.process(job, &queue.has_waiting(), queue.size());
+                          loop_worker_.push(job);
+                        }) {}
+
+  void submit(const KeyframeJob& job) override { mapping_worker_.push(job); }
+  std::size_t waiting() const override { return mapping_worker_.waiting(); }
+  // Every stage is stopped even when one failed (a global BA must not outlive the run); the first
+  // error is rethrown.
+  void finish() override {
+    std::exception_ptr error;
+    const auto stop = [&error](auto&& step) {
+      try {
+        step();
+      } catch (...) {
+        if (!error) error = std::current_exception();
+      }
+    };
+    stop([this] { mapping_worker_.finish(); });  // maps what is queued; then loop closing sees every keyframe
+    stop([this] { loop_worker_.finish(); });
+    stop([this] { loop_.finish(); });  // a running global BA ends and is applied
+    if (error) std::rethrow_exception(error);
+  }
+
+ private:
+  LoopStage& loop_;
+  KeyframeWorker loop_worker_;
+  KeyframeWorker mapping_worker_;
+};
+
 }  // namespace
 
-StageRunners make_stage_runners(bool threaded, FrameReader& reader, MappingStage& mapping) {
+StageRunners make_stage_runners(bool threaded, FrameReader& reader, MappingStage& mapping, LoopStage& loop) {
   StageRunners runners;
   if (threaded) {
     runners.frames = std::make_unique<PrefetchingFeed>(reader);
-    runners.mapping = std::make_unique<MappingThread>(mapping);
+    runners.mapping = std::make_unique<KeyframeThreads>(mapping, loop);
   } else {
     runners.frames = std::make_unique<ReaderFeed>(reader);
-    runners.mapping = std::make_unique<InlineMapping>(mapping);
+    runners.mapping = std::make_unique<InlineKeyframes>(mapping, loop);
   }
   return runners;
 }

@@ -4,8 +4,10 @@
 //   sequential: frames are read, prepared, tracked and every keyframe is mapped on the caller's
 //               thread, in a fixed order; two runs give byte-identical outputs.
 //   threaded:   frames are decoded ahead in a reader thread (bounded queue), and keyframes go to
-//               local mapping in its own thread through a bounded, closable queue; local BA yields
-//               while a newer keyframe waits.
+//               local mapping in its own thread through a bounded, closable queue (local BA yields
+//               while a newer keyframe waits), then to loop closing in its own thread the same way
+//               (global BA in yet another, system/loop_stage.h).
+// In sequential runs each keyframe is mapped and then checked for loops right after tracking made it.
 // Frame preparation and tracking run on the caller's thread in both modes (preparation reads the
 // pose history tracking writes, and the async masker has its own thread).
 #include <exception>
@@ -16,6 +18,7 @@
 
 #include "core/bounded_queue.h"
 #include "io/frame_source.h"
+#include "system/loop_stage.h"
 #include "system/mapping_stage.h"
 
 namespace sp {
@@ -29,7 +32,7 @@ class FrameFeed {
   virtual void stop() = 0;
 };
 
-// Keyframes to local mapping.
+// Keyframes to local mapping, then to loop closing.
 class MappingRunner {
  public:
   virtual ~MappingRunner() = default;
@@ -37,7 +40,8 @@ class MappingRunner {
   virtual void submit(const KeyframeJob& job) = 0;
   // Keyframes waiting for local mapping.
   virtual std::size_t waiting() const = 0;
-  // Maps what is still queued, then stops; rethrows an error of the mapping thread.
+  // Maps (and checks for loops) what is still queued, waits for a running global BA, then stops;
+  // rethrows an error of these threads.
   virtual void finish() = 0;
 };
 
@@ -46,6 +50,6 @@ struct StageRunners {
   std::unique_ptr<MappingRunner> mapping;
 };
 
-StageRunners make_stage_runners(bool threaded, FrameReader& reader, MappingStage& mapping);
+StageRunners make_stage_runners(bool threaded, FrameReader& reader, MappingStage& mapping, LoopStage& loop);
 
 }  // namespace sp

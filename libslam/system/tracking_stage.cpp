@@ -29,12 +29,8 @@ void TrackingStage::place(const TrackResult& result, const Timestamp& stamp) {
   FramePlacement placement;
   placement.stamp = stamp;
   placement.map = result.map;
-  const Map& map = atlas_.map(result.map);
-  std::shared_lock lock(map.mutex());
-  if (const KeyFrame* reference = map.keyframe(result.reference)) {
-    placement.reference = result.reference;
-    placement.T_cr = result.T_cw * reference->T_cw.inverse();
-  }
+  placement.reference = result.reference;
+  placement.T_cr = result.T_cr;  // taken with the estimate, under the map's lock (a loop may move the map since)
   placements_.push_back(placement);
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <mutex>
+#include <shared_mutex>
 
 #include "core/error.h"
 #include "core/stopwatch.h"
@@ -192,6 +193,7 @@ bool Tracker::initialize(TrackingFrame& frame, Map& map, TrackResult& result) {
   // The first keyframe of a map gets a point for every feature with depth.
   result.new_keyframe = make_keyframe(frame, map, T_cw, none, frame.features.size());
   last_T_cw_ = T_cw;
+  remember_reference_pose(map);
   velocity_.reset();
   last_matched_.clear();
   for (Id id : map.keyframe(result.new_keyframe)->points) {
@@ -202,6 +204,18 @@ bool Tracker::initialize(TrackingFrame& frame, Map& map, TrackResult& result) {
   result.matches = result.inliers = last_matched_.size();
   frames_in_map_ = 1;
   return true;
+}
+
+void Tracker::remember_reference_pose(const Map& map) {
+  corrections_seen_ = map.corrections();
+  const KeyFrame* reference = map.keyframe(reference_);
+  last_T_cr_ = reference ? last_T_cw_ * reference->T_cw.inverse() : last_T_cw_;
+}
+
+void Tracker::follow_corrections(const Map& map) {
+  if (map.corrections() == corrections_seen_) return;
+  corrections_seen_ = map.corrections();
+  if (const KeyFrame* reference = map.keyframe(reference_)) last_T_cw_ = last_T_cr_ * reference->T_cw;
 }
 
 SE3 Tracker::predicted_pose() const {
@@ -263,17 +277,42 @@ void Tracker::update_map(TrackingFrame& frame, Map& map, const SE3& T_cw, const 
   }
 }
 
+Tracker::PoseAnchor Tracker::anchor_of(const Map& map) const {
+  PoseAnchor anchor;
+  anchor.corrections = map.corrections();
+  anchor.reference = reference_;
+  if (const KeyFrame* reference = map.keyframe(reference_)) anchor.T_rw = reference->T_cw;
+  return anchor;
+}
+
+SE3 Tracker::follow_anchor(const PoseAnchor& anchor, const Map& map, const SE3& T_cw) {
+  const KeyFrame* reference = map.keyframe(anchor.reference);
+  if (map.corrections() == anchor.corrections || !reference) return T_cw;
+  const SE3 shift = anchor.T_rw.inverse() * reference->T_cw;  // old world -> corrected world, seen from the reference
+  last_T_cw_ = last_T_cw_ * shift;
+  return T_cw * shift;
+}
+
 // The frame is tracked at T_cw in `map`: the map learns from it, the motion model moves on.
-void Tracker::accept(TrackingFrame& frame, Map& map, const SE3& T_cw, const std::vector<Id>& matched,
-                     const std::vector<Id>& local, TrackResult& result) {
-  if (!localize_) {
-    std::unique_lock lock(map.mutex());
-    update_map(frame, map, T_cw, matched, local, result);
+void Tracker::accept(TrackingFrame& frame, Map& map, SE3 T_cw, const std::vector<Id>& matched,
+                     const std::vector<Id>& local, const PoseAnchor& anchor, TrackResult& result) {
+  {
+    std::unique_lock exclusive(map.mutex(), std::defer_lock);
+    std::shared_lock shared(map.mutex(), std::defer_lock);
+    if (localize_) {
+      shared.lock();
+    } else {
+      exclusive.lock();
+    }
+    T_cw = follow_anchor(anchor, map, T_cw);
+    if (!localize_) update_map(frame, map, T_cw, matched, local, result);
+    velocity_ = T_cw * last_T_cw_.inverse();
+    last_T_cw_ = T_cw;
+    remember_reference_pose(map);
+    result.T_cr = last_T_cr_;
   }
   state_ = TrackingState::Ok;
   lost_frames_ = 0;
-  velocity_ = T_cw * last_T_cw_.inverse();
-  last_T_cw_ = T_cw;
   last_matched_.clear();
   for (Id id : matched) {
     if (id != kNoId) last_matched_.push_back(id);
@@ -299,6 +338,7 @@ bool Tracker::relocalise_into(TrackingFrame& frame, Atlas& atlas, const std::vec
     std::vector<Id> matched, local;
     std::size_t inliers = 0;
     Relocalisation found;
+    PoseAnchor anchor;
     {
       std::shared_lock lock(map.mutex());
       found = relocaliser_.relocalise(frame, map);
@@ -309,6 +349,9 @@ bool Tracker::relocalise_into(TrackingFrame& frame, Atlas& atlas, const std::vec
       T_cw = found.T_cw;
       matched = found.matched;
       inliers = refine_with_local_map(frame, map, T_cw, matched, local, result);
+      anchor = anchor_of(map);
+      anchor.reference = found.keyframe;
+      if (const KeyFrame* k = map.keyframe(found.keyframe)) anchor.T_rw = k->T_cw;
     }
     if (inliers < static_cast<std::size_t>(place_.min_inliers)) continue;
     attempt.success = true;
@@ -326,7 +369,7 @@ bool Tracker::relocalise_into(TrackingFrame& frame, Atlas& atlas, const std::vec
     velocity_.reset();
     last_T_cw_ = T_cw;
     needs_new_map_ = false;
-    accept(frame, map, T_cw, matched, local, result);
+    accept(frame, map, T_cw, matched, local, anchor, result);
     result.map = m;
     attempt.milliseconds = time.milliseconds();
     return true;
@@ -386,16 +429,20 @@ TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
   if (try_older && relocalise_into(frame, atlas, older, result)) return result;
   Map& map = atlas.active();
   std::vector<Id> matched(frame.features.size(), kNoId);
-  SE3 T_cw = predicted_pose();
+  SE3 T_cw;
   std::vector<Id> local;
+  PoseAnchor anchor;
   {
     std::shared_lock lock(map.mutex());
+    follow_corrections(map);
+    T_cw = predicted_pose();
     if (initial_pose(frame, map, T_cw, matched) > 0) {
       result.inliers = refine_with_local_map(frame, map, T_cw, matched, local, result);
     }
+    anchor = anchor_of(map);
   }
   if (result.inliers >= static_cast<std::size_t>(options_.min_inliers)) {
-    accept(frame, map, T_cw, matched, local, result);
+    accept(frame, map, T_cw, matched, local, anchor, result);
     return result;
   }
   if (relocalise_into(frame, atlas, {active}, result)) return result;

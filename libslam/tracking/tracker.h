@@ -42,6 +42,7 @@ struct TrackResult {
   SE3 T_cw = SE3::Identity();                // valid when state == Ok
   std::size_t map = 0;                       // the atlas's active map after this frame
   Id reference = kNoId;                      // the reference keyframe (for the relative pose)
+  SE3 T_cr = SE3::Identity();                // the pose relative to it, taken under the map's lock
   Id new_keyframe = kNoId;                   // a keyframe made from this frame
   bool new_map = false;                      // a new map was started with this frame
   std::optional<std::size_t> returned_from;  // relocalised into another map: the map it left
@@ -85,8 +86,18 @@ class Tracker {
   std::size_t refine_with_local_map(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
                                     std::vector<Id>& local, TrackResult& result) const;
   bool relocalise_into(TrackingFrame& frame, Atlas& atlas, const std::vector<std::size_t>& maps, TrackResult& result);
-  void accept(TrackingFrame& frame, Map& map, const SE3& T_cw, const std::vector<Id>& matched,
-              const std::vector<Id>& local, TrackResult& result);
+  // Where a pose was estimated: the reference keyframe's pose then and the map's correction count.
+  struct PoseAnchor {
+    std::uint64_t corrections = 0;
+    Id reference = kNoId;
+    SE3 T_rw = SE3::Identity();
+  };
+  PoseAnchor anchor_of(const Map& map) const;  // under the map's lock, for reference_
+  // A loop correction came between estimate and acceptance: the map moved under the estimate, which
+  // moves with its reference keyframe (the last pose too, so the motion model stays in one frame).
+  SE3 follow_anchor(const PoseAnchor& anchor, const Map& map, const SE3& T_cw);
+  void accept(TrackingFrame& frame, Map& map, SE3 T_cw, const std::vector<Id>& matched, const std::vector<Id>& local,
+              const PoseAnchor& anchor, TrackResult& result);
   void update_map(TrackingFrame& frame, Map& map, const SE3& T_cw, const std::vector<Id>& matched,
                   const std::vector<Id>& local, TrackResult& result);
   std::size_t match_reference(TrackingFrame& frame, const Map& map, std::vector<Id>& matched) const;
@@ -96,6 +107,10 @@ class Tracker {
                    std::size_t min_new_points);
   void ensure_words(TrackingFrame& frame) const;
   SE3 predicted_pose() const;
+  // Under the map's shared lock: a loop correction or global BA moved the map since the last
+  // frame; the last pose follows the reference keyframe it was tracked against.
+  void follow_corrections(const Map& map);
+  void remember_reference_pose(const Map& map);
 
   TrackingOptions options_;
   PlaceOptions place_;
@@ -107,6 +122,8 @@ class Tracker {
   bool needs_new_map_ = false;  // lost for good: the next initialisation starts a map
   bool localize_ = false;
   SE3 last_T_cw_ = SE3::Identity();
+  SE3 last_T_cr_ = SE3::Identity();  // the last pose relative to the reference keyframe
+  std::uint64_t corrections_seen_ = 0;
   std::optional<SE3> velocity_;  // T_last_cw * T_last_cw^-1 of the previous step
   std::vector<Id> last_matched_;
   Id reference_ = kNoId;

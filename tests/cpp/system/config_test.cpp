@@ -110,5 +110,32 @@ TEST(Config, DynamicSectionValidatesClassesAndModelPath) {
   }
 }
 
+TEST(Config, LoopSectionIsCheckedLikeEveryOther) {
+  TempDir dir;
+  const auto file = dir.write("l.yaml", kFixtureCamera + R"(loop:
+  enabled: true
+  min_word_matches: 10
+  min_ransac_inliers: 12
+  global_ba_iterations: 0
+  max_drift_ratio: -1
+  confirmaton: 2
+)");
+  try {
+    load_config(file);
+    FAIL();
+  } catch (const ConfigError& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("loop.min_ransac_inliers = '12': expected at most loop.min_word_matches (10)"),
+              std::string::npos)
+        << message;
+    EXPECT_NE(message.find("loop.global_ba_iterations"), std::string::npos) << message;
+    EXPECT_NE(message.find("loop.max_drift_ratio"), std::string::npos) << message;
+    EXPECT_NE(message.find("confirmations"), std::string::npos) << message;  // did you mean
+  }
+  const SlamConfig off =
+      load_config(dir.write("off.yaml", kFixtureCamera + "dynamic:\n  enabled: false\nloop:\n  enabled: false\n"));
+  EXPECT_FALSE(off.loop.enabled);
+}
+
 }  // namespace
 }  // namespace sp

@@ -1,0 +1,225 @@
+#include "loop/loop_detector.h"
+
+#include <algorithm>
+#include <set>
+
+#include "place/bow_matcher.h"
+
+namespace sp {
+
+namespace {
+
+constexpr std::size_t kConfirmingNeighbours = 3;  // covisible neighbours asked to confirm, best first
+
+// A keyframe seen as a frame (for the pose search shared with tracking).
+TrackingFrame frame_view(const KeyFrame& k) {
+  TrackingFrame frame;
+  frame.index = k.frame_index;
+  frame.stamp = k.stamp;
+  frame.features = k.features;
+  frame.depth = k.depth;
+  return frame;
+}
+
+bool has_point(const Map& map, const KeyFrame& k, std::size_t i) {
+  return k.points[i] != kNoId && map.point(k.points[i]) != nullptr;
+}
+
+// The weakest BoW score between `k` and its covisible neighbours (0 without any).
+double weakest_neighbour_score(const KeyFrame& k, const Map& map) {
+  double weakest = 0.0;
+  bool any = false;
+  for (const auto& [other, weight] : k.covisible) {
+    const KeyFrame* n = map.keyframe(other);
+    if (!n || n->bow.empty()) continue;
+    const double score = score_l1(k.bow, n->bow);
+    weakest = any ? std::min(weakest, score) : score;
+    any = true;
+  }
+  return weakest;
+}
+
+}  // namespace
+
+LoopDetector::LoopDetector(const LoopOptions& options, const PlaceOptions& place, const PoseSearch& search)
+    : options_(options), place_(place), search_(search) {}
+
+void LoopDetector::closed_at(Id keyframe) {
+  pending_.reset();
+  quiet_until_ = keyframe + options_.keyframes_after_loop;
+}
+
+std::vector<Id> LoopDetector::window_of(const Map& map, Id candidate) const {
+  const std::vector<Id> covisible = map.best_covisible(candidate, static_cast<std::size_t>(options_.window_keyframes));
+  std::set<Id> keyframes(covisible.begin(), covisible.end());
+  keyframes.insert(candidate);
+  return map.points_seen_by(keyframes);
+}
+
+std::size_t LoopDetector::guided_search(const KeyFrame& k, const Map& map, const std::vector<Id>& window, SE3& T_kw,
+                                        std::vector<Id>& matched) const {
+  const TrackingFrame frame = frame_view(k);
+  if (matched.size() != k.features.size()) matched.assign(k.features.size(), kNoId);
+  std::size_t inliers = 0;
+  for (int round = 0; round < 2; ++round) {
+    search_.match_by_projection(frame, window, map, T_kw, options_.search_radius_px, matched);
+    inliers = search_.optimize(frame, map, T_kw, matched);
+    if (inliers == 0) break;
+  }
+  return inliers;
+}
+
+std::optional<LoopMatch> LoopDetector::verify(const KeyFrame& k, const Map& map, const KeyFrame& candidate,
+                                              double score) const {
+  std::vector<bool> usable(k.points.size(), false);
+  for (std::size_t i = 0; i < k.points.size(); ++i) usable[i] = has_point(map, k, i);
+  std::vector<Match> matches =
+      match_by_words(k.features.descriptors, k.words, k.features.keypoints, usable, candidate.features.descriptors,
+                     candidate.words, candidate.features.keypoints);
+  matches.erase(
+      std::remove_if(matches.begin(), matches.end(),
+                     [&](const Match& m) { return !has_point(map, candidate, static_cast<std::size_t>(m.train)); }),
+      matches.end());
+  LoopMatch out;
+  out.keyframe = k.id;
+  out.candidate = candidate.id;
+  out.candidate_frame = candidate.frame_index;
+  out.score = score;
+  out.word_matches = matches.size();
+  if (matches.size() < static_cast<std::size_t>(options_.min_word_matches)) return std::nullopt;
+  const std::vector<double>& scales = search_.scales();
+  std::vector<PointPair> pairs;
+  for (const Match& m : matches) {
+    const auto i = static_cast<std::size_t>(m.query), j = static_cast<std::size_t>(m.train);
+    PointPair p;
+    p.a = k.T_cw * map.point(k.points[i])->position;
+    p.b = candidate.T_cw * map.point(candidate.points[j])->position;
+    p.uv_a = k.features.undistorted[i];
+    p.uv_b = candidate.features.undistorted[j];
+    p.sigma_a = scales[static_cast<std::size_t>(k.features.keypoints[i].octave)];
+    p.sigma_b = scales[static_cast<std::size_t>(candidate.features.keypoints[j].octave)];
+    pairs.push_back(p);
+  }
+  SimilarityRansacOptions ransac;
+  ransac.iterations = options_.ransac_iterations;
+  ransac.min_inliers = static_cast<std::size_t>(options_.min_ransac_inliers);
+  ransac.seed = static_cast<unsigned>(k.id * 7919 + candidate.id);
+  const PinholeOptions& intrinsics = search_.camera().intrinsics();
+  const ProjectionModel model{intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy, 0.0};
+  const SimilarityEstimate estimate = estimate_similarity(pairs, model, ransac);
+  if (!estimate.found) return std::nullopt;
+  out.ransac_inliers = estimate.inliers;
+  out.matched.assign(k.features.size(), kNoId);
+  for (std::size_t n = 0; n < matches.size(); ++n) {
+    if (estimate.inlier[n])
+      out.matched[static_cast<std::size_t>(matches[n].query)] =
+          candidate.points[static_cast<std::size_t>(matches[n].train)];
+  }
+  SE3 T_kw = estimate.S_ab.rigid() * candidate.T_cw;
+  out.inliers = guided_search(k, map, window_of(map, candidate.id), T_kw, out.matched);
+  if (out.inliers < static_cast<std::size_t>(options_.min_inliers)) return std::nullopt;
+  out.T_kc = T_kw * candidate.T_cw.inverse();
+  return out;
+}
+
+bool LoopDetector::plausible(const KeyFrame& k, const Map& map, const LoopMatch& match) const {
+  const KeyFrame* candidate = map.keyframe(match.candidate);
+  if (!candidate) return false;
+  double path = 0.0;
+  const KeyFrame* previous = nullptr;
+  for (auto it = map.keyframes().find(match.candidate); it != map.keyframes().end() && it->first <= k.id; ++it) {
+    if (previous) path += (it->second.centre() - previous->centre()).norm();
+    previous = &it->second;
+  }
+  const Eigen::Vector3d corrected_centre = (match.T_kc * candidate->T_cw).inverse().translation();
+  return (corrected_centre - k.centre()).norm() <= options_.drift_floor_m + options_.max_drift_ratio * path;
+}
+
+std::size_t LoopDetector::confirm_with_neighbours(const KeyFrame& k, const Map& map, const LoopMatch& match) const {
+  const KeyFrame* candidate = map.keyframe(match.candidate);
+  if (!candidate) return 0;
+  const SE3 T_kw_corrected = match.T_kc * candidate->T_cw;
+  const std::vector<Id> window = window_of(map, match.candidate);
+  std::size_t confirmed = 0;
+  for (Id id : map.best_covisible(k.id, kConfirmingNeighbours)) {
+    const KeyFrame* n = map.keyframe(id);
+    if (!n) continue;
+    SE3 T_nw = n->T_cw * k.T_cw.inverse() * T_kw_corrected;
+    std::vector<Id> matched;
+    if (guided_search(*n, map, window, T_nw, matched) >= static_cast<std::size_t>(options_.confirm_min_inliers))
+      ++confirmed;
+  }
+  return confirmed;
+}
+
+std::optional<LoopMatch> LoopDetector::carry_forward(const KeyFrame& k, const Map& map,
+                                                     const LoopMatch& pending) const {
+  const KeyFrame* earlier = map.keyframe(pending.keyframe);
+  const KeyFrame* candidate = map.keyframe(pending.candidate);
+  if (!earlier || !candidate) return std::nullopt;
+  // The drift between the earlier keyframe and this one is small: carry its correction over.
+  SE3 T_kw = k.T_cw * earlier->T_cw.inverse() * pending.T_kc * candidate->T_cw;
+  LoopMatch out = pending;
+  out.keyframe = k.id;
+  out.inliers = guided_search(k, map, window_of(map, pending.candidate), T_kw, out.matched);
+  if (out.inliers < static_cast<std::size_t>(options_.confirm_min_inliers)) return std::nullopt;
+  out.T_kc = T_kw * candidate->T_cw.inverse();
+  return out;
+}
+
+LoopDetection LoopDetector::detect(Id keyframe, const Map& map) {
+  LoopDetection detection;
+  const KeyFrame* k = map.keyframe(keyframe);
+  if (!k || k->bow.empty()) return detection;
+  if (pending_) {
+    if (auto carried = carry_forward(*k, map, pending_->match)) {
+      carried->confirmations = pending_->match.confirmations + 1;
+      pending_->match = *carried;
+    }
+    ++pending_->tried;
+    if (pending_->match.confirmations >= static_cast<std::size_t>(options_.confirmations)) {
+      if (pending_->match.keyframe == keyframe) detection.loop = pending_->match;
+      pending_.reset();
+      return detection;
+    }
+    if (pending_->tried >= options_.pending_keyframes) pending_.reset();
+    detection.pending = pending_.has_value();
+    if (pending_) return detection;
+  }
+  if (keyframe <= quiet_until_ || map.keyframes().size() < static_cast<std::size_t>(options_.min_keyframes))
+    return detection;
+  PlaceQueryOptions query = place_.query();
+  query.min_score = weakest_neighbour_score(*k, map);
+  const Id newest_candidate = keyframe - options_.min_keyframes;
+  const auto excluded = [&](KeyframeId id) {
+    return id == keyframe || id > newest_candidate || k->covisible.count(id) > 0;
+  };
+  const std::vector<PlaceCandidate> candidates = map.place_candidates(k->bow, query, excluded);
+  detection.candidates = candidates.size();
+  std::size_t tried = 0;
+  for (const PlaceCandidate& c : candidates) {
+    if (tried++ == static_cast<std::size_t>(options_.max_candidates)) break;
+    const KeyFrame* candidate = map.keyframe(c.keyframe);
+    if (!candidate) continue;
+    std::optional<LoopMatch> match = verify(*k, map, *candidate, c.score);
+    if (!match) continue;
+    ++detection.verified;
+    if (!plausible(*k, map, *match)) {
+      ++detection.implausible;
+      continue;
+    }
+    match->confirmations = confirm_with_neighbours(*k, map, *match);
+    if (match->confirmations >= static_cast<std::size_t>(options_.confirmations)) {
+      detection.loop = std::move(match);
+      return detection;
+    }
+    if (options_.pending_keyframes > 0) {
+      pending_ = Pending{std::move(*match), 0};
+      detection.pending = true;
+      return detection;
+    }
+  }
+  return detection;
+}
+
+}  // namespace sp

@@ -1,0 +1,58 @@
+#include "mapping/ba_problem.h"
+
+#include <algorithm>
+#include <map>
+#include <set>
+
+namespace sp {
+
+BaProblem collect_ba_problem(const Map& map, std::vector<Id> local, const std::vector<double>& scales) {
+  BaProblem problem;
+  problem.local_ids = std::move(local);
+  std::sort(problem.local_ids.begin(), problem.local_ids.end());
+  std::set<Id> point_set;
+  for (Id id : problem.local_ids) {
+    for (Id p : map.keyframe(id)->points) {
+      if (p != kNoId && map.point(p)) point_set.insert(p);
+    }
+  }
+  problem.point_ids.assign(point_set.begin(), point_set.end());
+  std::set<Id> fixed_set;
+  for (Id p : problem.point_ids) {
+    for (const auto& observation : map.point(p)->observations) {
+      if (!std::binary_search(problem.local_ids.begin(), problem.local_ids.end(), observation.first)) {
+        fixed_set.insert(observation.first);
+      }
+    }
+  }
+  problem.fixed_ids.assign(fixed_set.begin(), fixed_set.end());
+  const Id first = map.keyframes().begin()->first;
+  std::map<Id, std::size_t> pose_index;
+  for (Id id : problem.local_ids) {
+    pose_index[id] = problem.poses.size();
+    problem.poses.push_back({map.keyframe(id)->T_cw, id == first});
+  }
+  for (Id id : problem.fixed_ids) {
+    pose_index[id] = problem.poses.size();
+    problem.poses.push_back({map.keyframe(id)->T_cw, true});
+  }
+  if (problem.fixed_ids.empty() && !problem.poses.front().fixed) problem.poses.front().fixed = true;  // the gauge
+  for (std::size_t n = 0; n < problem.point_ids.size(); ++n) {
+    const MapPoint* p = map.point(problem.point_ids[n]);
+    problem.points.push_back(p->position);
+    for (const auto& [kf, keypoint] : p->observations) {
+      const KeyFrame* k = map.keyframe(kf);
+      if (!k) continue;
+      const auto i = static_cast<std::size_t>(keypoint);
+      Measurement m;
+      m.uv = k->features.undistorted[i];
+      m.right_u = k->depth.has(i) ? k->depth.right_u[i] : -1.0;
+      m.sigma = scales[static_cast<std::size_t>(k->features.keypoints[i].octave)];
+      problem.observations.push_back({pose_index[kf], n, m});
+      problem.observation_keys.emplace_back(problem.point_ids[n], kf);
+    }
+  }
+  return problem;
+}
+
+}  // namespace sp

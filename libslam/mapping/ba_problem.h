@@ -1,0 +1,27 @@
+#pragma once
+// A bundle adjustment over part of a map as plain data (optim/bundle_adjustment.h knows nothing of
+// the map): the keyframes optimised, those held fixed, the points and their observations, with the
+// (point, keyframe) of each observation for the write-back. Local BA (mapping/local_mapper.h)
+// optimises a covisible window; global BA (loop/global_ba.h) every keyframe.
+#include <utility>
+#include <vector>
+
+#include "map/map.h"
+#include "optim/bundle_adjustment.h"
+
+namespace sp {
+
+struct BaProblem {
+  std::vector<Id> local_ids, fixed_ids, point_ids;  // ids ascending
+  std::vector<BaPose> poses;                        // local_ids first, then fixed_ids
+  std::vector<Eigen::Vector3d> points;
+  std::vector<BaObservation> observations;
+  std::vector<std::pair<Id, Id>> observation_keys;  // (point, keyframe)
+};
+
+// Under the map's shared lock: the keyframes `local` (optimised, except the map's first keyframe,
+// which anchors the gauge), every point they observe, and every other keyframe that sees those
+// points, held fixed. `scales`: the pyramid's per-level scales (measurement sigmas).
+BaProblem collect_ba_problem(const Map& map, std::vector<Id> local, const std::vector<double>& scales);
+
+}  // namespace sp
