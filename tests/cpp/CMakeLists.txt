@@ -47,3 +47,4 @@ stillpoint_add_test(dynamic async_test SOURCES dynamic/async_test.cpp
   DEPS stillpoint::dynamic stillpoint_test_support opencv_imgproc)
 stillpoint_add_test(loop loop_test SOURCES loop/loop_test.cpp DEPS stillpoint::loop stillpoint_test_support)
 stillpoint_add_test(loop loop_closing_test SOURCES loop/loop_closing_test.cpp DEPS stillpoint::loop stillpoint_test_support)
+stillpoint_add_test(loop loop_detector_test SOURCES loop/loop_detector_test.cpp DEPS stillpoint::loop stillpoint_test_support)
