@@ -127,7 +127,8 @@ int run(const Arguments& args) {
   }
   const sp::DatasetSummary summary = sp::check_dataset(config, args.dataset, check_options);
   for (const std::string& problem : summary.problems) spdlog::warn("skipped: {}", problem);
-  std::cout << sp::format_summary(summary) << sp::describe_masking(config.dynamic) << sp::describe_place(config.place);
+  std::cout << sp::format_summary(summary) << sp::describe_masking(config.dynamic) << sp::describe_place(config.place)
+            << sp::describe_loop(config.loop, config.place);
   return 0;
 }
 

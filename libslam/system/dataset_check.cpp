@@ -160,4 +160,14 @@ std::string describe_place(const PlaceOptions& options) {
   return out.str();
 }
 
+std::string describe_loop(const LoopOptions& loop, const PlaceOptions& place) {
+  if (!loop.enabled) return "loop closing: off (loop.enabled: false)\n";
+  if (place.vocabulary.empty()) return "loop closing: off (it needs place.vocabulary to find revisited places)\n";
+  std::ostringstream out;
+  out << "loop closing: on, global BA "
+      << (loop.global_ba ? "on (" + std::to_string(loop.global_ba_iterations) + " iterations)" : std::string("off"))
+      << ", corrections up to " << loop.drift_floor_m << " m + " << loop.max_drift_ratio << " m per m travelled\n";
+  return out.str();
+}
+
 }  // namespace sp

@@ -60,4 +60,8 @@ std::string describe_masking(const DynamicOptions& options);
 // checksum and how long the load took). Throws the run's error when the vocabulary does not load.
 std::string describe_place(const PlaceOptions& options);
 
+// The `loop` section as a dry run reports it: on (global BA, the drift check), or off and why
+// (loop.enabled: false, or no vocabulary to detect loops with).
+std::string describe_loop(const LoopOptions& loop, const PlaceOptions& place);
+
 }  // namespace sp

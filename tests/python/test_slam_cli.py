@@ -44,6 +44,7 @@ def test_dry_run_on_real_sequences(
     assert fields["masking"].startswith("yolo, policy sync")
     assert "(loaded: 80 classes, instance masks)" in fields["model"]
     assert fields["classes"] == "person"
+    assert fields["loop closing"].startswith("on, global BA on (10 iterations)")
 
 
 def test_dry_run_on_generated_fixture_and_frame_window(binary, tmp_path: Path):
@@ -67,6 +68,7 @@ def test_dry_run_on_generated_fixture_and_frame_window(binary, tmp_path: Path):
     assert fields["frames"] == "6"
     assert fields["checked"] == "3 frames decoded, 0 bad"
     assert fields["layout"] == "tum"
+    assert fields["loop closing"] == "off (it needs place.vocabulary to find revisited places)"
 
 
 def test_one_failure_lists_unknown_key_wrong_type_and_bad_enum(binary, tmp_path: Path):
