@@ -58,7 +58,15 @@ def multi_lap(tmp_path_factory) -> tuple[Path, int]:
 
 
 def slam(binary: Path, dataset: Path, out: Path, *extra: str) -> dict:
-    command = [str(binary), "--config", str(dataset / "camera.yaml"), "--dataset", str(dataset), "--out", str(out)]
+    command = [
+        str(binary),
+        "--config",
+        str(dataset / "camera.yaml"),
+        "--dataset",
+        str(dataset),
+        "--out",
+        str(out),
+    ]
     result = subprocess.run([*command, *extra], capture_output=True, text=True, check=False, cwd=ROOT)
     assert result.returncode == 0, result.stderr[-3000:]
     return json.loads((out / "run.json").read_text())
@@ -66,7 +74,9 @@ def slam(binary: Path, dataset: Path, out: Path, *extra: str) -> dict:
 
 def ate(dataset: Path, out: Path) -> float:
     evaluation, _ = run_evaluation(
-        EvalRequest(dataset / "groundtruth.txt", out / "CameraTrajectory.txt", options=EvalOptions(), frames=dataset)
+        EvalRequest(
+            dataset / "groundtruth.txt", out / "CameraTrajectory.txt", options=EvalOptions(), frames=dataset
+        )
     )
     return evaluation.metrics["ape_trans"].stats["rmse"]
 
@@ -79,7 +89,9 @@ def true_centres(dataset: Path) -> list[np.ndarray]:
             values = line.split()
             poses[values[0]] = np.array([float(v) for v in values[1:4]])
     stamps = [
-        line.split()[0] for line in (dataset / "rgb.txt").read_text().splitlines() if line.strip() and line[0] != "#"
+        line.split()[0]
+        for line in (dataset / "rgb.txt").read_text().splitlines()
+        if line.strip() and line[0] != "#"
     ]
     return [poses[stamp] for stamp in stamps]
 
