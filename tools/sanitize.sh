@@ -27,7 +27,8 @@ OUT="$ROOT/out/sanitize-$SANITIZER"
 export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$ROOT/tools/tsan.supp"
 export ASAN_OPTIONS="halt_on_error=1 detect_leaks=1"
 # --threads 1: OpenCV's parallel loops run through TBB, whose synchronisation TSan cannot see in
-# Debian's uninstrumented build (every parallel_for_ would be reported); our own threads (frame
+# Debian's uninstrumented build (every parallel_for_ would be reported); the OpenMP threads of
+# SuiteSparse's CHOLMOD inside Ceres are the same case (tools/tsan.supp). Our own threads (frame
 # reader, local mapping, loop closing, global BA, async segmentation) still run side by side.
 "$BUILD/bin/stillpoint-slam" --threads 1 --config "$SEQUENCE/camera.yaml" --dataset "$SEQUENCE" --out "$OUT" \
   --set dynamic.enabled=true --set dynamic.source=folder --set "dynamic.mask_folder=$SEQUENCE/mask" \
