@@ -134,22 +134,12 @@ std::size_t LoopCloser::fuse_into(Id keyframe, const std::vector<Id>& points, Ma
   return matches.size();
 }
 
-LoopCorrection LoopCloser::correct(const LoopMatch& match, Map& map) const {
-  LoopCorrection out;
-  out.keyframe = match.keyframe;
-  out.candidate = match.candidate;
-  KeyFrame* k = map.keyframe(match.keyframe);
-  const KeyFrame* candidate = map.keyframe(match.candidate);
-  if (!k || !candidate) return out;
-  const std::map<Id, SE3> original = keyframe_poses(map);
-  const SE3 T_kw_corrected = match.T_kc * candidate->T_cw;
-  const SE3 correction = k->T_cw.inverse() * T_kw_corrected;  // T_wk T_kw'
-  out.translation_m = (T_kw_corrected.inverse().translation() - k->centre()).norm();
-  out.rotation_deg = Eigen::AngleAxisd(T_kw_corrected.rotation() * k->T_cw.rotation().transpose()).angle() * kRadToDeg;
+namespace {
 
-  // 1. The current window moves with the correction; its points with the keyframe that sees them first.
-  std::set<Id> window{match.keyframe};
-  for (const auto& [other, weight] : k->covisible) window.insert(other);
+// Step 1: the window (the keyframe and its covisible neighbours) moves by `correction`; each of
+// its points with the first window keyframe that sees it. Returns that point -> keyframe table.
+std::map<Id, Id> move_window(const std::set<Id>& window, const SE3& correction, const std::map<Id, SE3>& original,
+                             Map& map) {
   std::map<Id, Id> corrected_by;
   for (Id id : window) {
     KeyFrame* w = map.keyframe(id);
@@ -159,8 +149,52 @@ LoopCorrection LoopCloser::correct(const LoopMatch& match, Map& map) const {
       if (p != kNoId && map.point(p)) corrected_by.emplace(p, id);
     }
   }
-  out.window = window.size();
   move_points_with_keyframes(map, original, corrected_by);
+  return corrected_by;
+}
+
+}  // namespace
+
+void LoopCloser::optimise_essential_graph(Map& map, Id fixed_keyframe, const std::map<Id, SE3>& original,
+                                          const std::set<std::pair<Id, Id>>& new_links,
+                                          const std::map<Id, Id>& corrected_by, LoopCorrection& out) const {
+  const std::map<Id, SE3> before = keyframe_poses(map);
+  std::map<Id, std::size_t> node;
+  std::vector<SE3> initial;
+  std::vector<bool> fixed;
+  for (const auto& [id, T_cw] : before) {
+    node.emplace(id, initial.size());
+    initial.push_back(T_cw);
+    fixed.push_back(id == fixed_keyframe);
+  }
+  const std::vector<PoseGraphEdge> edges =
+      essential_edges(map, node, original, initial, new_links, options_.strong_covisibility);
+  PoseGraphOptions graph;
+  graph.iterations = options_.essential_graph_iterations;
+  const PoseGraphResult result = optimise_pose_graph(initial, fixed, edges, graph);
+  out.graph_keyframes = initial.size();
+  out.graph_edges = edges.size();
+  for (const auto& [id, n] : node) map.keyframe(id)->T_cw = result.poses[n];
+  move_points_with_keyframes(map, before, point_references(map, corrected_by));
+}
+
+LoopCorrection LoopCloser::correct(const LoopMatch& match, Map& map) const {
+  LoopCorrection out;
+  out.keyframe = match.keyframe;
+  out.candidate = match.candidate;
+  const KeyFrame* k = map.keyframe(match.keyframe);
+  const KeyFrame* candidate = map.keyframe(match.candidate);
+  if (!k || !candidate) return out;
+  const std::map<Id, SE3> original = keyframe_poses(map);
+  const SE3 T_kw_corrected = match.T_kc * candidate->T_cw;
+  out.translation_m = (T_kw_corrected.inverse().translation() - k->centre()).norm();
+  out.rotation_deg = Eigen::AngleAxisd(T_kw_corrected.rotation() * k->T_cw.rotation().transpose()).angle() * kRadToDeg;
+
+  // 1. The current window moves with the correction (T_wk T_kw').
+  std::set<Id> window{match.keyframe};
+  for (const auto& [other, weight] : k->covisible) window.insert(other);
+  const std::map<Id, Id> corrected_by = move_window(window, k->T_cw.inverse() * T_kw_corrected, original, map);
+  out.window = window.size();
   const std::set<Edge> links_before = covisibility_links(map, window);
 
   // 2. Fusion with the candidate's window.
@@ -186,31 +220,8 @@ LoopCorrection LoopCloser::correct(const LoopMatch& match, Map& map) const {
   map.keyframe(match.keyframe)->loop_edges.insert(match.candidate);
   map.keyframe(match.candidate)->loop_edges.insert(match.keyframe);
 
-  // 4. The essential graph.
-  std::map<Id, std::size_t> node;
-  std::vector<SE3> initial;
-  std::vector<bool> fixed;
-  for (const auto& [id, kf] : map.keyframes()) {
-    node.emplace(id, initial.size());
-    initial.push_back(kf.T_cw);
-    fixed.push_back(id == match.candidate);
-  }
-  const std::vector<PoseGraphEdge> edges =
-      essential_edges(map, node, original, initial, new_links, options_.strong_covisibility);
-  PoseGraphOptions graph;
-  graph.iterations = options_.essential_graph_iterations;
-  const PoseGraphResult result = optimise_pose_graph(initial, fixed, edges, graph);
-  out.graph_keyframes = initial.size();
-  out.graph_edges = edges.size();
-
-  // 5. Poses and points.
-  std::map<Id, SE3> before;
-  for (auto& [id, n] : node) {
-    KeyFrame* kf = map.keyframe(id);
-    before.emplace(id, kf->T_cw);
-    kf->T_cw = result.poses[n];
-  }
-  move_points_with_keyframes(map, before, point_references(map, corrected_by));
+  // 4.-5. The essential graph, then every point with its keyframe.
+  optimise_essential_graph(map, match.candidate, original, new_links, corrected_by, out);
   map.note_correction();
   return out;
 }

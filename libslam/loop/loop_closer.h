@@ -16,6 +16,9 @@
 //  5. Every point moves with the keyframe that placed it (the window keyframe that corrected it,
 //     else the keyframe that created it).
 // Global bundle adjustment follows in its own thread (loop/global_ba.h).
+#include <map>
+#include <set>
+#include <utility>
 #include <vector>
 
 #include "camera/pinhole.h"
@@ -47,6 +50,10 @@ class LoopCloser {
  private:
   std::size_t fuse_into(Id keyframe, const std::vector<Id>& points, Map& map, LoopCorrection& out) const;
   void fuse_match(Id keyframe, std::size_t keypoint, Id loop_point, Map& map, LoopCorrection& out) const;
+  // Steps 4 and 5 with `fixed_keyframe` held; `original`: the poses before the correction.
+  void optimise_essential_graph(Map& map, Id fixed_keyframe, const std::map<Id, SE3>& original,
+                                const std::set<std::pair<Id, Id>>& new_links, const std::map<Id, Id>& corrected_by,
+                                LoopCorrection& out) const;
 
   LoopOptions options_;
   PinholeCamera camera_;
