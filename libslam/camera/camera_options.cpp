@@ -3,8 +3,33 @@
 namespace sp {
 
 const EnumNames<SensorType>& enum_names(SensorType) {
-  static const EnumNames<SensorType> names{{SensorType::Rgbd, "rgbd"}, {SensorType::Stereo, "stereo"}};
+  static const EnumNames<SensorType> names{
+      {SensorType::Rgbd, "rgbd"}, {SensorType::Stereo, "stereo"}, {SensorType::Monocular, "monocular"}};
   return names;
+}
+
+const char* primary_role(SensorType sensor) {
+  switch (sensor) {
+    case SensorType::Rgbd:
+      return "colour";
+    case SensorType::Stereo:
+      return "left";
+    case SensorType::Monocular:
+      return "camera";
+  }
+  return "camera";
+}
+
+const char* secondary_role(SensorType sensor) {
+  switch (sensor) {
+    case SensorType::Rgbd:
+      return "depth";
+    case SensorType::Stereo:
+      return "right";
+    case SensorType::Monocular:
+      return "";
+  }
+  return "";
 }
 
 void CameraOptions::check(Issues& issues, const std::string& prefix) const {

@@ -8,8 +8,14 @@
 
 namespace sp {
 
-enum class SensorType { Rgbd, Stereo };
+// Monocular is a dataset kind (one camera, no depth): the converter, the dataset readers, --dry-run
+// and stillpoint-segment carry it; SLAM refuses it (make_run_geometry) until a monocular mode exists.
+enum class SensorType { Rgbd, Stereo, Monocular };
 const EnumNames<SensorType>& enum_names(SensorType);
+
+// What the dataset's images are called in messages: "colour"/"depth", "left"/"right", "camera"/"".
+const char* primary_role(SensorType sensor);
+const char* secondary_role(SensorType sensor);
 
 // Pinhole intrinsics with radial-tangential (Brown-Conrady, OpenCV order k1 k2 p1 p2 k3) distortion.
 struct PinholeOptions {
@@ -41,11 +47,12 @@ struct PinholeOptions {
 };
 
 struct CameraOptions {
-  SensorType type = SensorType::Rgbd;  // rgbd: colour + registered depth; stereo: left/right pair
-  int width = 0;                       // image width [px]
-  int height = 0;                      // image height [px]
-  double fps = 30.0;                   // nominal frame rate [Hz]
-  PinholeOptions left;                 // the colour camera (RGB-D) or the left camera (stereo)
+  SensorType type =
+      SensorType::Rgbd;  // rgbd: colour + registered depth; stereo: left/right pair; monocular: one camera
+  int width = 0;         // image width [px]
+  int height = 0;        // image height [px]
+  double fps = 30.0;     // nominal frame rate [Hz]
+  PinholeOptions left;   // the colour camera (RGB-D) or the left camera (stereo)
 
   // RGB-D only.
   double depth_factor = 5000.0;    // raw depth units per metre (TUM and Bonn: 5000 for 16-bit PNG)
@@ -63,7 +70,7 @@ struct CameraOptions {
 
   template <class V>
   void visit(V& v) {
-    v("type", type, Spec("sensor: rgbd or stereo").required());
+    v("type", type, Spec("sensor: rgbd, stereo or monocular (monocular: datasets only, no SLAM)").required());
     v("width", width, Spec("image width [px]").required().positive());
     v("height", height, Spec("image height [px]").required().positive());
     v("fps", fps,

@@ -54,15 +54,15 @@ void keep_increasing(std::vector<Item>& items, ProblemSink& sink) {
 void validate_entries(DatasetIndex& index, ProblemSink& sink) {
   std::vector<FrameEntry> kept;
   kept.reserve(index.frames.size());
-  const bool rgbd = index.sensor == SensorType::Rgbd;
+  const bool paired = index.sensor != SensorType::Monocular;
   for (FrameEntry& entry : index.frames) {
     if (!fs::is_regular_file(entry.primary)) {
-      sink.report(entry.origin + ": " + (rgbd ? "colour" : "left") + " image " + entry.primary.string() +
+      sink.report(entry.origin + ": " + primary_role(index.sensor) + " image " + entry.primary.string() +
                   " does not exist");
       continue;
     }
-    if (!fs::is_regular_file(entry.secondary)) {
-      sink.report(entry.origin + ": " + (rgbd ? "depth" : "right") + " image " + entry.secondary.string() +
+    if (paired && !fs::is_regular_file(entry.secondary)) {
+      sink.report(entry.origin + ": " + secondary_role(index.sensor) + " image " + entry.secondary.string() +
                   " does not exist");
       continue;
     }
@@ -212,21 +212,25 @@ DatasetIndex index_kitti(const fs::path& root, ProblemSink& sink) {
   return index;
 }
 
-// Our own layout (docs/formats.md): dataset.yaml + a frame list "timestamp primary secondary".
+// Our own layout (docs/formats.md): dataset.yaml + a frame list "timestamp primary secondary"
+// ("timestamp image" for a monocular dataset).
 DatasetIndex index_stillpoint(const fs::path& root, ProblemSink& sink) {
   const StillpointManifest manifest = read_options_file<StillpointManifest>(root / kStillpointManifest);
   DatasetIndex index;
   index.layout = "stillpoint";
   index.sensor = manifest.sensor;
+  const bool monocular = manifest.sensor == SensorType::Monocular;
+  const std::size_t fields = monocular ? 2 : 3;
   const fs::path list = root / manifest.frames;
   for (const TextRow& row : read_text_table(list, ' ')) {
     const std::string origin = relative_name(list, root) + ":" + std::to_string(row.line);
-    const auto stamp = row.fields.size() == 3 ? parse_seconds(row.fields[0]) : std::nullopt;
+    const auto stamp = row.fields.size() == fields ? parse_seconds(row.fields[0]) : std::nullopt;
     if (!stamp) {
-      sink.report(origin + ": expected 'timestamp primary_file secondary_file'");
+      sink.report(origin + (monocular ? ": expected 'timestamp image_file' (a monocular dataset)"
+                                      : ": expected 'timestamp primary_file secondary_file'"));
       continue;
     }
-    index.frames.push_back({*stamp, root / row.fields[1], root / row.fields[2], origin});
+    index.frames.push_back({*stamp, root / row.fields[1], monocular ? fs::path() : root / row.fields[2], origin});
   }
   if (!manifest.groundtruth.empty() && fs::is_regular_file(root / manifest.groundtruth)) {
     index.groundtruth = root / manifest.groundtruth;

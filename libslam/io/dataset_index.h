@@ -16,7 +16,7 @@ namespace sp {
 struct FrameEntry {
   Timestamp stamp;
   std::filesystem::path primary;    // colour image (RGB-D) or left image (stereo)
-  std::filesystem::path secondary;  // depth image (RGB-D) or right image (stereo)
+  std::filesystem::path secondary;  // depth image (RGB-D) or right image (stereo); empty: monocular
   std::string origin;               // where the frame was listed, e.g. "rgb.txt:14"
 };
 

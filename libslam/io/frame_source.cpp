@@ -43,14 +43,16 @@ Frame FrameSource::load(std::size_t i) const {
   Frame frame;
   frame.index = i;
   frame.stamp = entry.stamp;
-  cv::Mat primary = read_image(entry.primary, entry, index_.sensor == SensorType::Rgbd ? "colour" : "left");
+  cv::Mat primary = read_image(entry.primary, entry, primary_role(index_.sensor));
   if (primary.depth() != CV_8U || (primary.channels() != 1 && primary.channels() != 3 && primary.channels() != 4)) {
     throw DatasetError(entry.primary.string() + " (listed at " + entry.origin +
                        "): expected an 8-bit grey or colour image");
   }
   if (primary.channels() == 4) cv::cvtColor(primary, primary, cv::COLOR_BGRA2BGR);
   check_size(primary, entry.primary, entry);
-  cv::Mat secondary = read_image(entry.secondary, entry, index_.sensor == SensorType::Rgbd ? "depth" : "right");
+  frame.image = primary;
+  if (index_.sensor == SensorType::Monocular) return frame;
+  cv::Mat secondary = read_image(entry.secondary, entry, secondary_role(index_.sensor));
   check_size(secondary, entry.secondary, entry);
   if (index_.sensor == SensorType::Rgbd) {
     if (secondary.type() != CV_16UC1) {
@@ -71,7 +73,6 @@ Frame FrameSource::load(std::size_t i) const {
     }
     frame.right = secondary;
   }
-  frame.image = primary;
   return frame;
 }
 

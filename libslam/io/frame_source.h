@@ -15,9 +15,9 @@ namespace sp {
 struct Frame {
   std::size_t index = 0;  // position in the dataset index
   Timestamp stamp;
-  cv::Mat image;  // colour (8UC3, BGR) for RGB-D; left (8UC1 or 8UC3) for stereo
-  cv::Mat depth;  // RGB-D: raw 16UC1 depth (see DepthModel); empty for stereo
-  cv::Mat right;  // stereo: right image, same size and type as `image`; empty for RGB-D
+  cv::Mat image;  // colour (8UC3, BGR) for RGB-D; left (8UC1 or 8UC3) for stereo; the image (monocular)
+  cv::Mat depth;  // RGB-D: raw 16UC1 depth (see DepthModel); empty otherwise
+  cv::Mat right;  // stereo: right image, same size and type as `image`; empty otherwise
 };
 
 class FrameSource {

@@ -15,7 +15,7 @@ struct StillpointManifest {
   std::string format;  // must be "stillpoint-dataset"
   int version = kStillpointFormatVersion;
   SensorType sensor = SensorType::Stereo;
-  std::string frames = "frames.txt";  // list of "timestamp primary secondary", relative paths
+  std::string frames = "frames.txt";  // "timestamp primary secondary" ("timestamp image": monocular), relative
   std::string groundtruth;            // TUM-format trajectory, relative; "" when none
   std::string camera_config;          // a SLAM config for this camera, relative; "" when none
 
@@ -23,8 +23,8 @@ struct StillpointManifest {
   void visit(V& v) {
     v("format", format, Spec("format name, always 'stillpoint-dataset'").required());
     v("version", version, Spec("format version").range(1, kStillpointFormatVersion));
-    v("sensor", sensor, Spec("rgbd (colour + depth) or stereo (left + right)").required());
-    v("frames", frames, Spec("frame list file: 'timestamp primary secondary' per line"));
+    v("sensor", sensor, Spec("rgbd (colour + depth), stereo (left + right) or monocular (one camera)").required());
+    v("frames", frames, Spec("frame list: 'timestamp primary secondary' per line ('timestamp image': monocular)"));
     v("groundtruth", groundtruth, Spec("ground-truth trajectory in TUM format (optional)"));
     v("camera_config", camera_config, Spec("SLAM config YAML for this camera (optional)"));
   }

@@ -33,6 +33,18 @@ double median_frame_rate(const DatasetIndex& index) {
   return median > 0 ? 1e9 / static_cast<double>(median) : 0.0;
 }
 
+std::string describe_sensor(SensorType sensor) {
+  switch (sensor) {
+    case SensorType::Rgbd:
+      return "rgbd (colour + depth)";
+    case SensorType::Stereo:
+      return "stereo (left + right)";
+    case SensorType::Monocular:
+      return "monocular (one camera; a SLAM run refuses it: rgbd or stereo needed)";
+  }
+  return enum_to_string(sensor);
+}
+
 }  // namespace
 
 std::string describe_frame_rate(const DatasetIndex& index, double fps) {
@@ -101,7 +113,7 @@ std::string format_summary(const DatasetSummary& s) {
   std::snprintf(duration, sizeof(duration), "%.2f", s.duration_seconds);
   out << "dataset:      " << s.root.string() << "\n"
       << "layout:       " << s.layout << "\n"
-      << "sensor:       " << (s.sensor == SensorType::Rgbd ? "rgbd (colour + depth)" : "stereo (left + right)") << "\n"
+      << "sensor:       " << describe_sensor(s.sensor) << "\n"
       << "frames:       " << s.frames << (s.sensor == SensorType::Stereo ? " stereo pairs" : "")
       << (s.unpaired ? " (" + std::to_string(s.unpaired) + " colour frames without depth left out)" : "") << "\n"
       << "duration:     " << duration << " s\n"

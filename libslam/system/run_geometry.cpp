@@ -1,9 +1,16 @@
 #include "system/run_geometry.h"
 
+#include "core/error.h"
+
 namespace sp {
 
 RunGeometry make_run_geometry(const SlamConfig& config) {
   const CameraOptions& camera = config.camera;
+  if (camera.type == SensorType::Monocular) {
+    throw ConfigError(
+        "camera.type is 'monocular': Stillpoint's SLAM needs metric depth per frame (camera.type rgbd or stereo); "
+        "a monocular mode does not exist yet. --dry-run and stillpoint-segment read monocular datasets.");
+  }
   RunGeometry g;
   if (camera.type == SensorType::Stereo) {
     g.rig.emplace(camera);

@@ -19,6 +19,7 @@ struct RunGeometry {
   double close_depth = 0.0;      // [m]
 };
 
+// Throws ConfigError for camera.type monocular (no depth: SLAM cannot run on it yet).
 RunGeometry make_run_geometry(const SlamConfig& config);
 
 }  // namespace sp

@@ -33,6 +33,7 @@ TEST(Dataset, ReadsEachLayout) {
   write_euroc_fixture(dir / "euroc", 4);
   write_kitti_fixture(dir / "kitti", 3);
   write_stillpoint_fixture(dir / "own", 6);
+  write_monocular_fixture(dir / "mono", 4);
   struct Case {
     const char* name;
     const char* layout;
@@ -42,7 +43,8 @@ TEST(Dataset, ReadsEachLayout) {
   };
   for (const Case& c :
        {Case{"tum", "tum", SensorType::Rgbd, 5, true}, Case{"euroc", "euroc", SensorType::Stereo, 4, false},
-        Case{"kitti", "kitti", SensorType::Stereo, 3, false}, Case{"own", "stillpoint", SensorType::Stereo, 6, true}}) {
+        Case{"kitti", "kitti", SensorType::Stereo, 3, false}, Case{"own", "stillpoint", SensorType::Stereo, 6, true},
+        Case{"mono", "stillpoint", SensorType::Monocular, 4, false}}) {
     const DatasetIndex index = index_dataset(dir / c.name, IndexOptions{});
     EXPECT_EQ(index.layout, c.layout);
     EXPECT_EQ(index.sensor, c.sensor) << c.name;
@@ -56,8 +58,10 @@ TEST(Dataset, ReadsEachLayout) {
       if (c.sensor == SensorType::Rgbd) {
         EXPECT_EQ(frame->depth.type(), CV_16UC1);
         EXPECT_EQ(frame->image.type(), CV_8UC3);
-      } else {
+      } else if (c.sensor == SensorType::Stereo) {
         EXPECT_EQ(frame->right.size(), frame->image.size());
+      } else {
+        EXPECT_TRUE(frame->depth.empty() && frame->right.empty()) << "a monocular frame has one image";
       }
       ++count;
     }
@@ -236,6 +240,19 @@ TEST(Dataset, StereoMissingRightImageAndMalformedLists) {
   write_kitti_fixture(kitti.path(), 3);
   replace_line(kitti / "times.txt", 2, "zero");
   EXPECT_NE(error_of([&] { index_dataset(kitti.path(), IndexOptions{}); }).find("times.txt:2"), std::string::npos);
+}
+
+TEST(Dataset, MonocularListsNameTheirOneImage) {
+  TempDir dir;
+  write_monocular_fixture(dir.path(), 3);
+  replace_line(dir / "frames.txt", 3, stamp_text(1) + " rgb/missing.png");
+  const std::string missing = error_of([&] { index_dataset(dir.path(), IndexOptions{}); });
+  EXPECT_NE(missing.find("frames.txt:3: camera image"), std::string::npos) << missing;
+  EXPECT_NE(missing.find("does not exist"), std::string::npos) << missing;
+  replace_line(dir / "frames.txt", 3, stamp_text(1) + " rgb/a.png rgb/b.png");
+  const std::string three = error_of([&] { index_dataset(dir.path(), IndexOptions{}); });
+  EXPECT_NE(three.find("frames.txt:3: expected 'timestamp image_file' (a monocular dataset)"), std::string::npos)
+      << three;
 }
 
 TEST(Dataset, UnknownFolderEmptyListAndBadManifest) {

@@ -101,6 +101,20 @@ inline void write_stillpoint_fixture(const std::filesystem::path& root, int fram
   }
 }
 
+// Our own layout, monocular: dataset.yaml + frames.txt "timestamp image".
+inline void write_monocular_fixture(const std::filesystem::path& root, int frames) {
+  std::filesystem::create_directories(root / "rgb");
+  std::ofstream(root / "dataset.yaml") << "format: stillpoint-dataset\nversion: 1\nsensor: monocular\n"
+                                          "frames: frames.txt\n";
+  std::ofstream list(root / "frames.txt");
+  list << "# timestamp image\n";
+  for (int i = 0; i < frames; ++i) {
+    const std::string t = stamp_text(i);
+    cv::imwrite((root / "rgb" / (t + ".png")).string(), fixture_colour(i));
+    list << t << " rgb/" << t << ".png\n";
+  }
+}
+
 // Replaces line `line` (1-based) of a text file.
 inline void replace_line(const std::filesystem::path& file, int line, const std::string& text) {
   std::ifstream in(file);

@@ -4,6 +4,7 @@
 #include "support/fixture_datasets.h"
 #include "system/config.h"
 #include "system/dataset_check.h"
+#include "system/run_geometry.h"
 
 namespace sp {
 namespace {
@@ -75,6 +76,25 @@ TEST(DatasetCheck, SummarisesAFixtureAndRejectsAMismatchedSensor) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("is a stereo dataset"), std::string::npos) << e.what();
   }
+}
+
+TEST(DatasetCheck, MonocularDatasetsAreCheckedButASlamRunRefusesThem) {
+  TempDir dir;
+  write_monocular_fixture(dir / "mono", 3);
+  std::string text = kFixtureRgbd;
+  text.replace(text.find("type: rgbd"), 10, "type: monocular");
+  const SlamConfig config = load_config(dir.write("c.yaml", text));
+  const DatasetSummary summary = check_dataset(config, dir / "mono", DatasetCheckOptions{});
+  EXPECT_EQ(summary.frames_checked, 3u);
+  EXPECT_NE(format_summary(summary).find("monocular (one camera; a SLAM run refuses it"), std::string::npos);
+  try {
+    make_run_geometry(config);
+    FAIL() << "a monocular camera has no depth for SLAM";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("camera.type is 'monocular'"), std::string::npos) << e.what();
+  }
+  const SlamConfig rgbd = load_config(dir.write("rgbd.yaml", kFixtureRgbd));
+  EXPECT_THROW(check_dataset(rgbd, dir / "mono", DatasetCheckOptions{}), ConfigError);
 }
 
 TEST(DatasetCheck, WrongResolutionInConfigIsCaughtOnTheFirstFrame) {
