@@ -209,6 +209,31 @@ def test_stereo_layout_with_config_and_masks(tmp_path, binary):
     assert cv2.imread(str(out / "left" / "0.000000.png")).shape == (540, 540, 3)
 
 
+def test_monocular_layout_is_read_by_the_dry_run_and_the_evaluation(tmp_path, binary):
+    import subprocess
+
+    from stillpoint.io.datasets import find_groundtruth, frame_timestamps
+
+    out = tmp_path / "mono"
+    record = generate(SimRequest(out, "ideal", "reference", frames=3, monocular=True, jobs=1))
+    assert record["monocular"] is True and not (out / "left").exists()
+    assert [line.split() for line in (out / "frames.txt").read_text().splitlines()[1:]] == [
+        [f"{i / 30:.6f}", f"rgb/{i / 30:.6f}.png"] for i in range(3)
+    ]
+    assert np.allclose(frame_timestamps(out), [0.0, 1 / 30, 2 / 30], atol=1e-6)
+    assert find_groundtruth(out) == out / "groundtruth.txt"
+    result = subprocess.run(
+        [str(binary), "--config", str(out / "camera.yaml"), "--dataset", str(out), "--dry-run"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    assert "sensor:       monocular" in result.stdout and "ground truth: yes" in result.stdout
+    with pytest.raises(StillpointError, match="exclude each other"):
+        generate(SimRequest(tmp_path / "both", frames=1, stereo=True, monocular=True))
+
+
 def test_route_loops_back_and_people_walk_and_pause():
     scene = load_scene()
     path = CameraPath(scene.route)

@@ -1,5 +1,6 @@
 """One way to read every bag kind: topics with their types and counts, and messages in time order,
-deserialised into rosbags' message classes.
+deserialised into rosbags' message classes when first used (`BagMessage.message`), so a topic whose
+payload cannot be decoded is named by topic and does not stop a reader that only needs stamps.
 
 - ROS 1 `.bag` and ROS 2 bag folders (metadata.yaml + .db3 or .mcap): rosbags' AnyReader.
 - A bare `.db3` file: its folder, which must hold the metadata.yaml.
@@ -9,8 +10,8 @@ deserialised into rosbags' message classes.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -26,16 +27,32 @@ class TopicInfo:
     last_ns: int | None = None
 
 
+class BagError(StillpointError):
+    """A bag that cannot be opened or read (missing, truncated, unknown format)."""
+
+
 @dataclass
 class BagMessage:
     topic: str
     msgtype: str
     log_time_ns: int  # when the bag recorded it
-    message: Any  # a rosbags message dataclass
+    decode: Callable[[], Any] = field(repr=False)  # the payload as a rosbags message dataclass
+    _message: Any = field(default=None, repr=False)
 
-
-class BagError(StillpointError):
-    """A bag that cannot be opened or read (missing, truncated, unknown format)."""
+    @property
+    def message(self) -> Any:
+        """The deserialised message; BagError naming the topic when the payload does not decode."""
+        if self._message is None:
+            try:
+                self._message = self.decode()
+            except StillpointError:
+                raise
+            except Exception as error:  # the deserialisers raise several unrelated types
+                raise BagError(
+                    f"{self.topic}: a {self.msgtype} message cannot be decoded "
+                    f"({type(error).__name__}: {error})"
+                ) from None
+        return self._message
 
 
 def message_stamp_ns(message: Any) -> int | None:
@@ -75,7 +92,7 @@ class RosbagsSource:
                     connection.topic,
                     connection.msgtype,
                     log_time,
-                    self.reader.deserialize(raw, connection.msgtype),
+                    lambda raw=raw, msgtype=connection.msgtype: self.reader.deserialize(raw, msgtype),
                 )
         except StillpointError:
             raise
@@ -144,23 +161,32 @@ class McapSource:
     def messages(self, topics: list[str]) -> Iterator[BagMessage]:
         try:
             for _schema, channel, message in self.reader.iter_messages(topics=topics, log_time_order=True):
-                store = self.typestores.get(channel.message_encoding)
-                if store is None:
-                    raise BagError(
-                        f"{self.path}: topic {channel.topic} uses message encoding "
-                        f"'{channel.message_encoding}'; expected cdr (ROS 2) or ros1"
-                    )
                 msgtype = self._msgtype(channel)
-                decode = (
-                    store.deserialize_cdr if channel.message_encoding == "cdr" else store.deserialize_ros1
+                yield BagMessage(
+                    channel.topic,
+                    msgtype,
+                    message.log_time,
+                    lambda data=message.data, channel=channel, msgtype=msgtype: self._decode(
+                        data, channel, msgtype
+                    ),
                 )
-                yield BagMessage(channel.topic, msgtype, message.log_time, decode(message.data, msgtype))
         except StillpointError:
             raise
         except Exception as error:
             raise BagError(
                 f"{self.path}: cannot read the mcap file ({type(error).__name__}: {error})"
             ) from None
+
+    def _decode(self, data: bytes, channel, msgtype: str) -> Any:
+        store = self.typestores.get(channel.message_encoding)
+        if store is None:
+            raise BagError(
+                f"{channel.topic}: message encoding '{channel.message_encoding}'; "
+                "expected cdr (ROS 2) or ros1"
+            )
+        if channel.message_encoding == "cdr":
+            return store.deserialize_cdr(data, msgtype)
+        return store.deserialize_ros1(data, msgtype)
 
     def close(self) -> None:
         self.stream.close()

@@ -9,11 +9,12 @@ from pathlib import Path
 import numpy as np
 from rosbags.typesys import Stores, get_typestore
 
-KINDS = ("ros1", "ros2-sqlite3", "mcap")
+#: ros1-bz2: a ROS 1 bag with bz2-compressed chunks, as many public bags are.
+KINDS = ("ros1", "ros1-bz2", "ros2-sqlite3", "mcap")
 
 
 def typestore_for(kind: str):
-    return get_typestore(Stores.ROS1_NOETIC if kind == "ros1" else Stores.ROS2_HUMBLE)
+    return get_typestore(Stores.ROS1_NOETIC if kind.startswith("ros1") else Stores.ROS2_HUMBLE)
 
 
 class BagWriter:
@@ -32,10 +33,12 @@ class BagWriter:
             )
         self.types = self.store.types
         self.connections: dict[str, object] = {}
-        if kind == "ros1":
+        if kind.startswith("ros1"):
             from rosbags.rosbag1 import Writer
 
             self.writer = Writer(self.path)
+            if kind == "ros1-bz2":
+                self.writer.set_compression(Writer.CompressionFormat.BZ2)
             self.writer.open()
         elif kind == "ros2-sqlite3":
             from rosbags.rosbag2 import StoragePlugin, Writer
@@ -66,7 +69,7 @@ class BagWriter:
     def write(self, topic: str, message, log_time_ns: int) -> None:
         msgtype = message.__msgtype__
         connection = self._connection(topic, msgtype)
-        if self.kind == "ros1":
+        if self.kind.startswith("ros1"):
             self.writer.write(connection, log_time_ns, self.store.serialize_ros1(message, msgtype))
         elif self.kind == "ros2-sqlite3":
             self.writer.write(connection, log_time_ns, self.store.serialize_cdr(message, msgtype))
@@ -149,7 +152,7 @@ class BagWriter:
             binning_y=0,
             roi=roi,
         )
-        if self.kind == "ros1":
+        if self.kind.startswith("ros1"):
             fields.update(
                 D=np.array(d, float),
                 K=np.array([fx, 0, cx, 0, fy, cy, 0, 0, 1], float),

@@ -8,7 +8,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from stillpoint.bag.convert import PRESETS, ConvertRequest, convert
+from stillpoint.bag.convert import PRESETS, Conversion, ConvertRequest
 from stillpoint.bag.info import bag_info, format_info
 
 
@@ -23,15 +23,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     info.set_defaults(handler=lambda args, extra: show_info(args.bag, args.json))
     conv = actions.add_parser(
         "convert",
-        help="write a dataset (TUM layout for RGB-D, Stillpoint layout for stereo)",
-        description="Give --rgb/--depth (RGB-D) or --left/--right (stereo), or a --preset "
-        f"({', '.join(PRESETS)}); explicit topics override the preset's.",
+        help="write a dataset (TUM layout for RGB-D, Stillpoint layout for stereo and one camera)",
+        description="Give --rgb/--depth (RGB-D), --left/--right (stereo) or --rgb alone (one camera: a "
+        f"monocular dataset), or a --preset ({', '.join(PRESETS)}); explicit topics override the preset's. "
+        "Topic types are checked against each role before any message is read.",
     )
     conv.add_argument("bag", type=Path)
     conv.add_argument("--out", type=Path, required=True)
     conv.add_argument("--preset", choices=tuple(PRESETS))
     for name, text in (
-        ("rgb", "colour image topic"),
+        ("rgb", "colour image topic (alone: a monocular dataset)"),
         ("depth", "depth image topic (registered to colour)"),
         ("camera-info", "colour camera_info topic"),
         ("left", "left image topic"),
@@ -45,7 +46,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     conv.add_argument(
         "--gt-frames", nargs=2, metavar=("PARENT", "CHILD"), help="the /tf edge used as ground truth"
     )
-    conv.add_argument("--config", type=Path, help="a stillpoint-slam config to use instead of camera_info")
+    conv.add_argument(
+        "--config",
+        type=Path,
+        help="a stillpoint-slam config to use instead of camera_info; the written camera.yaml keeps its "
+        "camera and sets the layout, depth unit and paths for the written dataset",
+    )
     conv.add_argument("--receive-time", action="store_true", help="stamp frames with the bag's record time")
     conv.set_defaults(handler=lambda args, extra: run_convert(args))
     bench = actions.add_parser(
@@ -90,8 +96,14 @@ def run_convert(args: argparse.Namespace) -> int:
         args.receive_time,
         args.preset,
     )
-    with tqdm(desc=f"convert {args.bag.name}", unit="msg", file=sys.stderr) as bar:
-        record = convert(request, progress=bar.update)
+    # Conversion() makes every check that needs no message, so errors come before the progress bar.
+    with (
+        Conversion(request) as conversion,
+        tqdm(
+            desc=f"convert {args.bag.name}", total=conversion.message_count, unit="msg", file=sys.stderr
+        ) as bar,
+    ):
+        record = conversion.run(progress=bar.update)
     for key, value in record.items():
         print(f"{key}: {value}")
     return 0

@@ -1,6 +1,6 @@
 """`stillpoint sim`: generate scenario sequences, composite people into real ones, measure them.
 
-stillpoint sim --scenario dynamic --camera tum --frames N --out DIR [--seed S] [--stereo]
+stillpoint sim --scenario dynamic --camera tum --frames N --out DIR [--seed S] [--stereo | --monocular]
 stillpoint sim augment --dataset DIR --out DIR [--people K]
 stillpoint sim measure --out DIR            (speed, masker realism, ORB counts; docs/BENCHMARKS.md)
 stillpoint sim sheet --out FILE.png         (a contact sheet of every scenario)
@@ -44,8 +44,14 @@ def generate_parser() -> argparse.ArgumentParser:
     parser.add_argument("--frames", type=int, default=300, help="frames at 30 Hz (300)")
     parser.add_argument("--out", type=Path, required=True, help="output dataset folder")
     parser.add_argument("--seed", type=int, default=0, help="noise seed (0)")
-    parser.add_argument(
+    sensor = parser.add_mutually_exclusive_group()
+    sensor.add_argument(
         "--stereo", action="store_true", help="rectified stereo in Stillpoint's layout (else RGB-D, TUM)"
+    )
+    sensor.add_argument(
+        "--monocular",
+        action="store_true",
+        help="one camera in Stillpoint's layout (a monocular dataset: SLAM refuses it, --dry-run checks it)",
     )
     parser.add_argument(
         "--scene", type=Path, default=DEFAULT_SCENE, help="scene YAML (default: the packaged room)"
@@ -144,6 +150,7 @@ def main(argv: Sequence[str]) -> int:
         args.scene,
         args.depth_noise,
         not args.no_sensor_noise,
+        monocular=args.monocular,
         jobs=args.jobs,
         reuse=args.reuse,
         force=args.force,

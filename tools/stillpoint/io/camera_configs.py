@@ -55,3 +55,24 @@ def place_section(config_folder: Path) -> str:
         )
     relative = os.path.relpath(vocabulary.resolve(), Path(config_folder).resolve())
     return f"place:\n  vocabulary: {relative}  # place recognition (relocalisation), relative to this file\n"
+
+
+#: The config keys that hold paths (the C++ options of type ConfigPath): a relative value is relative
+#: to the config file's folder, so a config written to another folder must have them rebased.
+#: tests/python/test_bag.py checks this list against the C++ headers.
+CONFIG_PATH_KEYS = (("dynamic", "model"), ("dynamic", "mask_folder"), ("place", "vocabulary"))
+
+
+def rebase_config_paths(config: dict, source_folder: Path, target_folder: Path) -> list[str]:
+    """Rewrites the relative paths of `config` (read from a file in `source_folder`) so that they
+    name the same files from a config written in `target_folder`; returns the keys it changed."""
+    changed = []
+    for section, key in CONFIG_PATH_KEYS:
+        value = (config.get(section) or {}).get(key) if isinstance(config.get(section), dict) else None
+        if not isinstance(value, str) or not value or Path(value).is_absolute():
+            continue
+        rebased = os.path.relpath((Path(source_folder) / value).resolve(), Path(target_folder).resolve())
+        if rebased != value:
+            config[section][key] = rebased
+            changed.append(f"{section}.{key}")
+    return changed
