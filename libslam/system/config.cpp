@@ -1,11 +1,35 @@
 #include "system/config.h"
 
+#include <fstream>
+
+#include "core/error.h"
 #include "io/yaml_options.h"
 
 namespace sp {
 
+namespace {
+
+// ORB-SLAM2/3 settings are OpenCV YAML files whose first line is this directive.
+constexpr const char* kOpenCvYamlDirective = "%YAML:1.0";
+
+// An ORB-SLAM settings file given as a config gets the command that converts it, not a list of
+// unknown keys.
+void reject_orbslam_settings(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::string first;
+  std::getline(in, first);
+  if (first.rfind(kOpenCvYamlDirective, 0) != 0) return;
+  throw ConfigError(path.string() +
+                    ": this is an OpenCV/ORB-SLAM settings file (it starts with %YAML:1.0), not a stillpoint-slam "
+                    "config; convert it with: stillpoint config import " +
+                    path.string() + " --out my.yaml");
+}
+
+}  // namespace
+
 SlamConfig load_config(const std::filesystem::path& path, const std::vector<std::string>& overrides,
                        const std::filesystem::path& override_base) {
+  reject_orbslam_settings(path);
   return read_options_file<SlamConfig>(path, overrides, override_base);
 }
 
@@ -23,7 +47,7 @@ void camera_ignored(const CameraOptions& camera, std::vector<std::string>& out) 
     if (!camera.right_from_left.empty()) out.push_back(ignored("camera.right_from_left", why));
     return;
   }
-  const std::string why = "for stereo (an rgbd-only key)";
+  const std::string why = "for " + enum_to_string(camera.type) + " (an rgbd-only key)";
   if (camera.depth_factor != defaults.depth_factor) out.push_back(ignored("camera.depth_factor", why));
   if (camera.virtual_baseline != defaults.virtual_baseline) out.push_back(ignored("camera.virtual_baseline", why));
 }

@@ -210,8 +210,7 @@ def test_stereo_layout_with_config_and_masks(tmp_path, binary):
 
 
 def test_monocular_layout_is_read_by_the_dry_run_and_the_evaluation(tmp_path, binary):
-    import subprocess
-
+    from conftest import run_binary
     from stillpoint.io.datasets import find_groundtruth, frame_timestamps
 
     out = tmp_path / "mono"
@@ -222,12 +221,7 @@ def test_monocular_layout_is_read_by_the_dry_run_and_the_evaluation(tmp_path, bi
     ]
     assert np.allclose(frame_timestamps(out), [0.0, 1 / 30, 2 / 30], atol=1e-6)
     assert find_groundtruth(out) == out / "groundtruth.txt"
-    result = subprocess.run(
-        [str(binary), "--config", str(out / "camera.yaml"), "--dataset", str(out), "--dry-run"],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    result = run_binary(binary, "--config", str(out / "camera.yaml"), "--dataset", str(out), "--dry-run")
     assert result.returncode == 0, result.stderr
     assert "sensor:       monocular" in result.stdout and "ground truth: yes" in result.stdout
     with pytest.raises(StillpointError, match="exclude each other"):

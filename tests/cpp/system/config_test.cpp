@@ -58,6 +58,18 @@ const std::string kFixtureCamera = R"(camera:
 // Masking is on by default and needs a model; these fixtures run unmasked.
 const std::string kFixtureRgbd = kFixtureCamera + "dynamic:\n  enabled: false\n";
 
+TEST(Config, AnOrbSlamSettingsFileIsNamedWithTheCommandThatConvertsIt) {
+  TempDir dir;
+  const fs::path settings = dir.write("TUM1.yaml", "%YAML:1.0\nCamera.fx: 517.306408\nCamera.bf: 40.0\n");
+  try {
+    load_config(settings);
+    FAIL() << "an ORB-SLAM settings file is not a config";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("stillpoint config import " + settings.string()), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(DatasetCheck, SummarisesAFixtureAndRejectsAMismatchedSensor) {
   TempDir dir;
   write_tum_fixture(dir / "tum", 6);

@@ -95,6 +95,15 @@ def monocular_config(info, fps: float | None = None) -> str:
     return "\n".join(_one_camera_lines(info, "monocular", "stillpoint", fps)) + "\n"
 
 
+def right_from_rectification(r1: np.ndarray, r2: np.ndarray, baseline: float) -> np.ndarray:
+    """T_rl (p_right = T p_left) of a raw pair from its rectification rotations R1, R2 (raw ->
+    rectified, as ROS camera_info R and ORB-SLAM's LEFT.R/RIGHT.R) and the rectified baseline."""
+    T = np.eye(4)
+    T[:3, :3] = r2.T @ r1
+    T[:3, 3] = -r2.T @ np.array([baseline, 0.0, 0.0])
+    return T
+
+
 def stereo_config(left, right, rectified: bool | None = None, fps: float | None = None) -> str:
     p_left, p_right = _matrix(field(left, "p"), (3, 4)), _matrix(field(right, "p"), (3, 4))
     if p_right[0, 0] <= 0:
@@ -124,10 +133,9 @@ def stereo_config(left, right, rectified: bool | None = None, fps: float | None 
             f"  baseline: {float(baseline)!r}   # [m] from the right P",
         ]
         return "\n".join(lines) + "\n"
-    r1, r2 = _matrix(field(left, "r"), (3, 3)), _matrix(field(right, "r"), (3, 3))
-    T = np.eye(4)
-    T[:3, :3] = r2.T @ r1
-    T[:3, 3] = -r2.T @ np.array([baseline, 0.0, 0.0])
+    T = right_from_rectification(
+        _matrix(field(left, "r"), (3, 3)), _matrix(field(right, "r"), (3, 3)), baseline
+    )
     values = ", ".join(repr(float(v)) for v in T.ravel())
     lines = [
         *header,

@@ -36,6 +36,7 @@ from stillpoint.io.atomic import atomic_directory
 from stillpoint.io.camera_configs import (
     DEFAULT_MODEL,
     default_model,
+    dump_config,
     dynamic_section,
     place_section,
     rebase_config_paths,
@@ -613,7 +614,7 @@ def _user_config_text(request: ConvertRequest, writer: _Writer, user: UserConfig
             notes.append(f"{section}: added (the config had none)")
     head = [f"# Written by stillpoint bag convert from {user.path} for the dataset in this folder."]
     head += [f"#   {note}" for note in notes]
-    return "\n".join(head) + "\n" + yaml.safe_dump(data, sort_keys=False, default_flow_style=None)
+    return "\n".join(head) + "\n" + dump_config(data)
 
 
 def _write_camera(folder: Path, request: ConvertRequest, writer: _Writer, user: UserConfig | None) -> None:

@@ -76,3 +76,16 @@ def rebase_config_paths(config: dict, source_folder: Path, target_folder: Path) 
             config[section][key] = rebased
             changed.append(f"{section}.{key}")
     return changed
+
+
+def dump_config(sections: dict) -> str:
+    """Config sections as YAML the way configs/ write them: nested blocks, lists on one line."""
+    import yaml
+
+    class Dumper(yaml.SafeDumper):
+        pass
+
+    Dumper.add_representer(
+        list, lambda dumper, value: dumper.represent_sequence("tag:yaml.org,2002:seq", value, flow_style=True)
+    )
+    return yaml.dump(sections, Dumper=Dumper, sort_keys=False, default_flow_style=False, width=110)
