@@ -1,0 +1,2 @@
+"""Public datasets: the catalogue (`stillpoint dataset list`) and resumable, checked downloads
+(`stillpoint dataset get`)."""
