@@ -5,7 +5,9 @@ perturbs it with seeded noise and writes CameraTrajectory.txt and run.json.
 
 Config overrides it understands (all others are accepted and ignored, like real config keys it
 does not need): stand_in.noise=<m> (position noise, default 0.01), stand_in.fail=true (exit 3),
-stand_in.lose_after=<n> (stop after n frames: a lost track).
+stand_in.lose_after=<n> (stop after n frames: a lost track), stand_in.crash=true (dies of SIGSEGV),
+stand_in.kill_parent_once=<file> (the first run to find <file> absent creates it and SIGKILLs the
+process that started it: a benchmark worker dying mid-job).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -36,6 +39,14 @@ def main() -> int:
     parser.add_argument("--stride", type=int, default=1)
     args = parser.parse_args()
     settings = dict(item.split("=", 1) for item in args.set)
+    if settings.get("stand_in.crash") == "true":
+        print("stand-in estimator: crashing on request", file=sys.stderr, flush=True)
+        os.kill(os.getpid(), signal.SIGSEGV)
+    marker = settings.get("stand_in.kill_parent_once")
+    if marker and not Path(marker).exists():
+        Path(marker).write_text(str(os.getppid()))
+        os.kill(os.getppid(), signal.SIGKILL)
+        return 9
     if settings.get("stand_in.fail") == "true":
         print("stand-in estimator: failing on request", file=sys.stderr)
         return 3

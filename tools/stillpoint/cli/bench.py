@@ -21,11 +21,13 @@ from stillpoint.runner.bench import (
     Cell,
     Matrix,
     RunSpec,
+    current_commit,
     load_matrix,
     plan,
     run_matrix,
     summarise,
 )
+from stillpoint.runner.cluster import ClusterOptions, parse_data_root
 from stillpoint.runner.evaluate import EvalRequest, run_evaluation
 
 REPORT_ROWS = (
@@ -54,8 +56,33 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         type=int,
         help="use every Nth frame of each sequence in every configuration (stillpoint-slam --stride)",
     )
+    parser.add_argument(
+        "--scheduler",
+        help="run on a Dask distributed cluster: its scheduler address (tcp://host:8786), or 'local' "
+        "for a LocalCluster of --jobs workers here; workers need the same files (see --data-root)",
+    )
+    parser.add_argument(
+        "--data-root",
+        action="append",
+        metavar="LOCAL=REMOTE",
+        help="with --scheduler: paths under LOCAL are at REMOTE on the workers (repeatable)",
+    )
+    parser.add_argument(
+        "--commit",
+        help="what finished runs are keyed by besides their matrix entry (default: git describe of "
+        "this checkout); runs made at another commit are done again",
+    )
     parser.set_defaults(
-        handler=lambda args, extra: run_bench(args.matrix, args.out, args.jobs, args.repeats, args.stride)
+        handler=lambda args, extra: run_bench(
+            args.matrix,
+            args.out,
+            args.jobs,
+            args.repeats,
+            args.stride,
+            scheduler=args.scheduler,
+            data_root=args.data_root,
+            commit=args.commit,
+        )
     )
 
 
@@ -163,6 +190,9 @@ def run_bench(
     jobs: int = 1,
     repeats: int | None = None,
     stride: int | None = None,
+    scheduler: str | None = None,
+    data_root: list[str] | None = None,
+    commit: str | None = None,
 ) -> int:
     matrix = load_matrix(matrix_path)
     if stride is not None:
@@ -179,13 +209,19 @@ def run_bench(
         matrix.repeats = repeats
     if jobs < 1:
         raise StillpointError(f"--jobs must be >= 1, got {jobs}")
+    if data_root and not scheduler:
+        raise StillpointError("--data-root maps paths for cluster workers: it needs --scheduler")
+    cluster = ClusterOptions(scheduler, jobs, parse_data_root(data_root)) if scheduler else None
+    commit = commit or current_commit()
     out = out or Path("bench-results") / matrix.name
     binary = slam_binary() if matrix.estimator is None else Path(matrix.estimator[0])
     from tqdm import tqdm
 
     total = len(plan(matrix, out))
     with tqdm(total=total, desc=f"bench {matrix.name}", unit="run", file=sys.stderr) as bar:
-        specs = run_matrix(matrix, out, binary, jobs, evaluate_run, progress=bar.update)
+        specs = run_matrix(
+            matrix, out, binary, jobs, evaluate_run, progress=bar.update, commit=commit, cluster=cluster
+        )
     cells = summarise(matrix, specs)
     figures = write_figures(cells, out / "figures")
     write_text_atomically(out / "report.md", report_markdown(matrix, cells, figures))

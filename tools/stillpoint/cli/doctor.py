@@ -13,7 +13,18 @@ from typing import Any
 from stillpoint import __version__
 from stillpoint.paths import shared_dir, slam_binary
 
-PYTHON_PACKAGES = ("numpy", "pyyaml", "matplotlib", "evo", "rosbags", "mcap", "pillow", "pytest", "ruff")
+PYTHON_PACKAGES = (
+    "numpy",
+    "pyyaml",
+    "matplotlib",
+    "evo",
+    "rosbags",
+    "mcap",
+    "pillow",
+    "distributed",
+    "pytest",
+    "ruff",
+)
 SHARED_DATASETS = ("tum_fr1_rpy_first100", "euroc_V1_01_easy_micro", "bonn_crowd_busy100")
 SHARED_MODELS = ("yolo11n-seg-640-dq.onnx", "yolo11n-seg-320-dq.onnx", "yolo11n-seg-480x640-dq.onnx")
 

@@ -1,9 +1,11 @@
 """Benchmark matrices: sequences x configurations x repeats, run, evaluated and summarised.
 
 A run is one call of the estimator (stillpoint-slam by default) on one sequence with one
-configuration, into its own folder. Its state is recorded in status.json when it ends, so a
-benchmark that is interrupted and started again redoes only the runs that did not finish, and a
-failed or lost run is reported as such instead of dropping out of the medians silently.
+configuration, into its own folder. Its state is recorded in status.json when it ends, with the
+commit it was made at, so a benchmark that is interrupted and started again redoes only the runs
+that did not finish (or were made at another commit), and a failed, crashed or lost run is
+reported as such instead of dropping out of the medians silently. Runs go to local processes
+(`jobs`) or to a Dask cluster (runner/cluster.py); either way each run is the same `execute` call.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import signal
 import subprocess
 import time
 from collections.abc import Callable
@@ -321,9 +324,50 @@ def read_status(folder: Path) -> dict[str, Any] | None:
         return None
 
 
-def is_finished(spec: RunSpec) -> bool:
+def current_commit() -> str:
+    """The repository's commit (`git describe --always --dirty`), "unknown" outside a checkout."""
+    from stillpoint.paths import repo_root
+
+    try:
+        result = subprocess.run(
+            ["git", "describe", "--always", "--dirty"],
+            capture_output=True,
+            text=True,
+            check=False,
+            cwd=repo_root(),
+        )
+    except OSError:
+        return "unknown"
+    return result.stdout.strip() if result.returncode == 0 and result.stdout.strip() else "unknown"
+
+
+def is_finished(spec: RunSpec, commit: str) -> bool:
+    """Finished at this commit: a run made by other code is done again."""
     status = read_status(spec.folder)
-    return bool(status and status.get("state") == "ok" and (spec.folder / "metrics.json").is_file())
+    return bool(
+        status
+        and status.get("state") == "ok"
+        and status.get("commit") == commit
+        and (spec.folder / "metrics.json").is_file()
+    )
+
+
+def record_failure(spec: RunSpec, commit: str, reason: str) -> dict[str, Any]:
+    """A run that never got a status of its own (its worker died): say so in status.json."""
+    spec.folder.mkdir(parents=True, exist_ok=True)
+    status = {"run": spec.key, "commit": commit, "state": "failed", "reason": reason}
+    write_text_atomically(spec.folder / "status.json", json.dumps(status, indent=2) + "\n")
+    return status
+
+
+def exit_reason(returncode: int) -> str:
+    if returncode < 0:
+        try:
+            name = signal.Signals(-returncode).name
+        except ValueError:
+            name = f"signal {-returncode}"
+        return f"estimator crashed ({name})"
+    return f"estimator exited with {returncode}"
 
 
 def estimator_command(matrix: Matrix, spec: RunSpec, binary: Path) -> list[str]:
@@ -354,6 +398,7 @@ def execute(
     spec: RunSpec,
     binary: Path,
     evaluate_run: Callable[[RunSpec, EvalOptions], dict[str, Any]],
+    commit: str = "",
 ) -> dict[str, Any]:
     """Runs one estimator call and its evaluation; returns the status written to status.json."""
     spec.folder.mkdir(parents=True, exist_ok=True)
@@ -362,7 +407,7 @@ def execute(
     command = estimator_command(matrix, spec, binary)
     started = time.monotonic()
     environment = {**os.environ, REPEAT_ENV: str(spec.repeat)}
-    status: dict[str, Any] = {"run": spec.key, "command": command}
+    status: dict[str, Any] = {"run": spec.key, "commit": commit, "command": command}
     try:
         result = subprocess.run(
             command,
@@ -377,11 +422,7 @@ def execute(
         (spec.folder / "stderr.log").write_text(result.stderr)
         status["returncode"] = result.returncode
         if result.returncode != 0:
-            status.update(
-                state="failed",
-                reason=f"estimator exited with {result.returncode}",
-                stderr=_tail(result.stderr),
-            )
+            status.update(state="failed", reason=exit_reason(result.returncode), stderr=_tail(result.stderr))
         elif not (spec.folder / TRAJECTORY_FILE).is_file():
             status.update(state="failed", reason=f"estimator wrote no {TRAJECTORY_FILE}")
         else:
@@ -407,14 +448,25 @@ def run_matrix(
     jobs: int,
     evaluate_run: Callable[[RunSpec, EvalOptions], dict[str, Any]],
     progress: Callable[[int], Any] | None = None,
+    commit: str = "",
+    cluster: Any = None,  # runner.cluster.ClusterOptions: run on Dask instead of local processes
 ) -> list[RunSpec]:
-    """Runs every unfinished run, up to `jobs` at a time; returns the full plan."""
+    """Runs every run not finished at `commit`, up to `jobs` at a time (or on the cluster);
+    returns the full plan."""
     specs = plan(matrix, out)
-    todo = [spec for spec in specs if not is_finished(spec)]
+    todo = [spec for spec in specs if not is_finished(spec, commit)]
     if progress:
         progress(len(specs) - len(todo))
+    if cluster is not None:
+        from stillpoint.runner.cluster import run_on_cluster
+
+        if not todo:  # nothing left to run: no cluster to start or reach
+            return specs
+
+        run_on_cluster(cluster, matrix, todo, binary, evaluate_run, commit, progress)
+        return specs
     with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        futures = [pool.submit(execute, matrix, spec, binary, evaluate_run) for spec in todo]
+        futures = [pool.submit(execute, matrix, spec, binary, evaluate_run, commit) for spec in todo]
         for future in as_completed(futures):
             future.result()
             if progress:
