@@ -479,7 +479,7 @@ def test_arguments_are_checked_before_the_bag_is_opened(tmp_path):
         convert(ConvertRequest(absent, tmp_path / "out", rgb="/c", left="/l", right="/r"))
     with pytest.raises(StillpointError, match="a camera without camera_info"):
         convert(ConvertRequest(absent, tmp_path / "out", rgb="/c"))
-    with pytest.raises(StillpointError, match=r"--config .*missing\.yaml: no such file"):
+    with pytest.raises(StillpointError, match=r"missing\.yaml: no such config file \(--config\)"):
         convert(ConvertRequest(absent, tmp_path / "out", rgb="/c", config=tmp_path / "missing.yaml"))
 
 

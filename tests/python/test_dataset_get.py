@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-from fixtures import write_tum
+from fixtures import FIXTURE_CONFIG, write_tum
 from stillpoint.cli import main as cli
 from stillpoint.download.catalogue import Entry, load_catalogue
 from stillpoint.download.fetch import TransferInterruptedError, dataset_root, extract
@@ -23,17 +23,6 @@ from stillpoint.download.get import GetOptions, get_dataset
 from stillpoint.download.registry import Registry
 from stillpoint.errors import StillpointError
 
-FIXTURE_CONFIG = """camera:
-  type: rgbd
-  width: 64
-  height: 48
-  fx: 50.0
-  fy: 50.0
-  cx: 32.0
-  cy: 24.0
-dynamic:
-  enabled: false
-"""
 NO_WAIT = dict(retry_delay_s=0.0)
 
 

@@ -41,6 +41,7 @@ from stillpoint.io.camera_configs import (
     place_section,
     rebase_config_paths,
 )
+from stillpoint.io.yaml_files import load_yaml
 
 STEREO_PENDING_LIMIT = 64  # unpaired stereo halves kept while waiting for their partner
 IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
@@ -256,12 +257,7 @@ class UserConfig:
 
 def load_user_config(path: Path, sensor: str) -> UserConfig:
     path = Path(path)
-    if not path.is_file():
-        raise StillpointError(f"--config {path}: no such file")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as error:
-        raise StillpointError(f"--config {path}: not valid YAML ({error})") from None
+    data = load_yaml(path, "config file (--config)")
     if not isinstance(data, dict) or not isinstance(data.get("camera"), dict):
         raise StillpointError(f"--config {path}: expected a stillpoint-slam config with a camera: section")
     camera_type = data["camera"].get("type")

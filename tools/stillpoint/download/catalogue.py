@@ -11,9 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
 from stillpoint.errors import StillpointError
+from stillpoint.io.yaml_files import load_yaml
 
 TUM_URL = "https://cvg.cit.tum.de/rgbd/dataset/freiburg{n}/rgbd_dataset_freiburg{n}_{seq}.tgz"
 BONN_URL = "https://www.ipb.uni-bonn.de/html/projects/rgbd_dynamic2019/rgbd_bonn_{seq}.zip"
@@ -104,12 +103,7 @@ def load_catalogue(path: Path | None = None) -> dict[str, Entry]:
     if path is None:
         return {entry.name: entry for entry in _builtin()}
     path = Path(path)
-    if not path.is_file():
-        raise StillpointError(f"--catalogue {path}: no such file")
-    try:
-        rows = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as error:
-        raise StillpointError(f"--catalogue {path}: not valid YAML ({error})") from None
+    rows = load_yaml(path, "catalogue file (--catalogue)")
     if not isinstance(rows, list):
         raise StillpointError(f"--catalogue {path}: expected a list of entries (name, url, config, ...)")
     entries = {}

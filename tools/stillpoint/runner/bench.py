@@ -29,6 +29,7 @@ from stillpoint.core.corrections import CORRECTIONS
 from stillpoint.core.evaluation import ALIGNMENTS, STATISTICS, EvalOptions
 from stillpoint.errors import StillpointError
 from stillpoint.io.atomic import write_text_atomically
+from stillpoint.io.yaml_files import load_yaml
 
 DEFAULT_REPEATS = 5
 DEFAULT_TIMEOUT_S = 3600.0
@@ -163,12 +164,7 @@ def with_strides(
 def load_matrix(path: Path) -> Matrix:
     """Reads and checks a matrix file; every problem is reported in one StillpointError."""
     path = Path(path)
-    if not path.is_file():
-        raise StillpointError(f"{path}: no such matrix file")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as error:
-        raise StillpointError(f"{path}: not valid YAML: {error}") from None
+    data = load_yaml(path, "matrix file")
     if not isinstance(data, dict):
         raise StillpointError(f"{path}: expected a mapping with sequences and configurations")
     base = path.parent.resolve()

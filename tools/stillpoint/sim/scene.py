@@ -7,9 +7,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from stillpoint.errors import StillpointError
+from stillpoint.io.yaml_files import load_yaml
 from stillpoint.sim.textures import texture_names
 
 SCENES_DIR = Path(__file__).with_name("scenes")
@@ -231,10 +230,4 @@ def parse_scene(data: Any, source: Path | None = None) -> Scene:
 
 def load_scene(path: Path = DEFAULT_SCENE) -> Scene:
     path = Path(path)
-    if not path.is_file():
-        raise StillpointError(f"{path}: no such scene file")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as error:
-        raise StillpointError(f"{path}: not valid YAML: {error}") from None
-    return parse_scene(data, path)
+    return parse_scene(load_yaml(path, "scene file"), path)
