@@ -19,6 +19,8 @@ using nlohmann::ordered_json;
 // A timestamp as a JSON number with the dataset's digits (9 decimals from integer nanoseconds).
 ordered_json stamp_number(Timestamp t) { return ordered_json::parse(format_seconds(t)); }
 
+ordered_json lock_json(const LockTimes& times) { return {{"wait_ms", times.wait_ms}, {"hold_ms", times.hold_ms}}; }
+
 ordered_json frame_json(const FrameRecord& r) {
   return {{"index", r.index},
           {"t", stamp_number(r.stamp)},
@@ -46,8 +48,17 @@ ordered_json frame_json(const FrameRecord& r) {
             {"extract", r.extract_ms},
             {"depth", r.depth_ms},
             {"track", r.track_ms},
+            {"track_motion", r.motion_ms},
+            {"track_reference", r.reference_ms},
+            {"track_local_map", r.local_map_ms},
+            {"track_optimise", r.optimise_ms},
+            {"track_update", r.update_ms},
+            {"lock_wait", r.shared_lock.wait_ms + r.exclusive_lock.wait_ms},
             {"map", r.map_ms},
             {"total", r.total_ms}}},
+          {"cpu_ms", r.cpu_ms},
+          {"locks", {{"shared", lock_json(r.shared_lock)}, {"exclusive", lock_json(r.exclusive_lock)}}},
+          {"local_map", {{"keyframes", r.local_keyframes}, {"points", r.local_points}}},
           {"rss_mb", r.rss_mb}};
 }
 
@@ -61,7 +72,19 @@ ordered_json keyframe_json(const KeyframeRecord& k) {
           {"fused_points", k.fused},
           {"ba_outliers", k.ba_outliers},
           {"culled_keyframes", k.culled_keyframes},
-          {"times_ms", {{"ba", k.ba_ms}, {"total", k.total_ms}}}};
+          {"times_ms",
+           {{"ba", k.ba_ms},
+            {"lock_wait", k.shared_lock.wait_ms + k.exclusive_lock.wait_ms},
+            {"exclusive_hold", k.exclusive_lock.hold_ms},
+            {"total", k.total_ms}}},
+          {"cpu_ms", k.cpu_ms},
+          {"locks", {{"shared", lock_json(k.shared_lock)}, {"exclusive", lock_json(k.exclusive_lock)}}}};
+}
+
+ordered_json cpu_json(const std::vector<std::pair<std::string, double>>& seconds) {
+  ordered_json out = ordered_json::object();
+  for (const auto& [name, value] : seconds) out[name] = value;
+  return out;
 }
 
 ordered_json summary_json(const RunRecordSummary& s) {
@@ -71,7 +94,7 @@ ordered_json summary_json(const RunRecordSummary& s) {
           {"losses", s.losses},       {"skipped_frames", s.skipped_frames},
           {"seconds", s.seconds},     {"relocalisations", s.relocalisations},
           {"returns", s.returns},     {"lost_seconds", s.lost_seconds},
-          {"loops", s.loops}};
+          {"loops", s.loops},         {"cpu_seconds", cpu_json(s.cpu_seconds)}};
 }
 
 ordered_json global_ba_json(const std::optional<GlobalBaRecord>& g) {

@@ -11,12 +11,14 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
 #include "core/timestamp.h"
+#include "core/timing.h"
 #include "io/frame_source.h"
 
 namespace sp {
@@ -46,6 +48,12 @@ struct FrameRecord {
   std::optional<RelocalisationRecord> relocalisation;  // null: none tried
   double segment_ms = 0;  // the segmentation that arrived at this frame (its own frame's when sync)
   double mask_ms = 0, extract_ms = 0, depth_ms = 0, track_ms = 0, map_ms = 0, total_ms = 0;
+  // Inside track_ms: motion-model search, reference fallback, local-map search, pose optimisations,
+  // map update (under the exclusive lock); the map locks' wait and hold times; the local map's size.
+  double motion_ms = 0, reference_ms = 0, local_map_ms = 0, optimise_ms = 0, update_ms = 0;
+  LockTimes shared_lock, exclusive_lock;
+  std::size_t local_keyframes = 0, local_points = 0;
+  double cpu_ms = 0;  // CPU time of the tracking thread for the frame (preparation + tracking)
   double rss_mb = 0;  // resident memory after the frame
 };
 
@@ -57,6 +65,8 @@ struct KeyframeRecord {
   std::size_t queue = 0;  // keyframes still waiting for local mapping when this one started
   std::size_t culled_points = 0, new_points = 0, fused = 0, ba_outliers = 0, culled_keyframes = 0;
   double ba_ms = 0, total_ms = 0;
+  LockTimes shared_lock, exclusive_lock;  // the map's locks, waited for and held
+  double cpu_ms = 0;                      // CPU time of the mapping thread for the keyframe
 };
 
 // Global bundle adjustment after a loop correction.
@@ -88,6 +98,10 @@ struct RunRecordSummary {
   std::size_t returns = 0;          // relocalisations into an older map (a map started after a loss found its way back)
   double lost_seconds = 0.0;        // time between losing track and tracking again (or the end), summed
   std::size_t loops = 0;            // loops closed
+  // CPU time [s] per thread from the OS (main: preparation + tracking; reader, mapping, loop,
+  // global_ba when threaded) and of the whole process (the rest: segmentation, OpenCV and solver
+  // worker threads).
+  std::vector<std::pair<std::string, double>> cpu_seconds{};
 };
 
 // Tracking left map `from` for map `to` at frame `frame` (relocalised into an older map).

@@ -30,8 +30,9 @@ LocalMapper::LocalMapper(const MappingOptions& options, const ProjectionModel& m
 
 MappingStats LocalMapper::process(Id keyframe, Map& map, const std::atomic<bool>* stop) {
   MappingStats stats;
+  const double cpu_start = thread_cpu_ms();
   {
-    std::unique_lock lock(map.mutex());
+    const TimedLock<std::unique_lock<std::shared_mutex>> lock(map.mutex(), stats.exclusive);
     const KeyFrame* k = map.keyframe(keyframe);
     if (!k) return stats;
     for (Id id : k->points) {
@@ -44,12 +45,13 @@ MappingStats LocalMapper::process(Id keyframe, Map& map, const std::atomic<bool>
     map.update_connections(keyframe);
   }
   const Stopwatch ba_time;
-  stats.ba_outliers = local_ba(keyframe, map, stop);
+  stats.ba_outliers = local_ba(keyframe, map, stop, stats);
   stats.ba_ms = ba_time.milliseconds();
   {
-    std::unique_lock lock(map.mutex());
+    const TimedLock<std::unique_lock<std::shared_mutex>> lock(map.mutex(), stats.exclusive);
     stats.culled_keyframes = cull_keyframes(keyframe, map);
   }
+  stats.cpu_ms = thread_cpu_ms() - cpu_start;
   return stats;
 }
 
@@ -235,11 +237,11 @@ std::size_t write_back_local_ba(const BaProblem& problem, const BaResult& result
 
 }  // namespace
 
-std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>* stop) {
+std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>* stop, MappingStats& stats) {
   BaProblem problem;
   std::uint64_t corrections = 0;
   {
-    std::shared_lock lock(map.mutex());
+    const TimedLock<std::shared_lock<std::shared_mutex>> lock(map.mutex(), stats.shared);
     if (!map.keyframe(keyframe)) return 0;
     std::vector<Id> window{keyframe};
     for (Id other : map.best_covisible(keyframe, static_cast<std::size_t>(options_.ba_window - 1)))
@@ -249,7 +251,7 @@ std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>
   }
   if (problem.observations.empty()) return 0;
   const BaResult result = bundle_adjust(problem.poses, problem.points, problem.observations, model_, BaOptions{}, stop);
-  std::unique_lock lock(map.mutex());
+  const TimedLock<std::unique_lock<std::shared_mutex>> lock(map.mutex(), stats.exclusive);
   // A loop correction or global BA moved the map meanwhile: this result belongs to the old frame.
   if (map.corrections() != corrections) return 0;
   return write_back_local_ba(problem, result, map, scales_);

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "camera/pinhole.h"
+#include "core/timing.h"
 #include "map/map.h"
 #include "mapping/mapping_options.h"
 #include "optim/reprojection.h"
@@ -30,7 +31,10 @@ struct MappingStats {
   std::size_t fused = 0;
   std::size_t ba_outliers = 0;
   std::size_t culled_keyframes = 0;
-  double ba_ms = 0.0;  // time in local bundle adjustment
+  double ba_ms = 0.0;   // time in local bundle adjustment
+  LockTimes shared;     // the map's shared lock (collecting the BA window)
+  LockTimes exclusive;  // the map's exclusive lock (culling, triangulation, fusion, BA write-back)
+  double cpu_ms = 0.0;  // CPU time of the mapping thread for this keyframe
 };
 
 class LocalMapper {
@@ -48,7 +52,7 @@ class LocalMapper {
   std::size_t cull_points(Id keyframe, Map& map);
   std::size_t triangulate(Id keyframe, Map& map);
   std::size_t fuse(Id keyframe, Map& map);
-  std::size_t local_ba(Id keyframe, Map& map, const std::atomic<bool>* stop);
+  std::size_t local_ba(Id keyframe, Map& map, const std::atomic<bool>* stop, MappingStats& stats);
   std::size_t cull_keyframes(Id keyframe, Map& map);
 
   MappingOptions options_;

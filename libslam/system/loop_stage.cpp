@@ -48,7 +48,7 @@ GlobalBaRecord global_ba_record(const GlobalBaReport& report) {
 }  // namespace
 
 LoopStage::LoopStage(const SlamConfig& config, const RunGeometry& geometry, const std::vector<double>& scales,
-                     Atlas& atlas, bool enabled, bool concurrent_global_ba)
+                     Atlas& atlas, bool enabled, bool concurrent_global_ba, CpuLedger* cpu)
     : options_(config.loop),
       place_(config.place),
       search_(geometry.model, geometry.camera, scales),
@@ -56,7 +56,8 @@ LoopStage::LoopStage(const SlamConfig& config, const RunGeometry& geometry, cons
       global_ba_(config.loop, geometry.model, scales),
       atlas_(atlas),
       enabled_(enabled && config.loop.enabled),
-      concurrent_(concurrent_global_ba) {}
+      concurrent_(concurrent_global_ba),
+      cpu_(cpu) {}
 
 LoopStage::~LoopStage() {
   abort_global_ba_ = true;
@@ -128,6 +129,7 @@ void LoopStage::start_global_ba(std::size_t map, std::size_t record) {
     } catch (...) {
       global_ba_error_ = std::current_exception();
     }
+    if (cpu_) cpu_->add_this_thread("global_ba");
   });
 }
 

@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "core/timing.h"
 #include "io/run_record.h"
 #include "loop/global_ba.h"
 #include "loop/loop_closer.h"
@@ -26,9 +27,10 @@ namespace sp {
 
 class LoopStage {
  public:
-  // enabled: loop.enabled and a vocabulary (keyframes have words).
+  // enabled: loop.enabled and a vocabulary (keyframes have words). cpu: where a global-BA thread
+  // records its CPU time (null: not recorded).
   LoopStage(const SlamConfig& config, const RunGeometry& geometry, const std::vector<double>& scales, Atlas& atlas,
-            bool enabled, bool concurrent_global_ba);
+            bool enabled, bool concurrent_global_ba, CpuLedger* cpu = nullptr);
   ~LoopStage();
   LoopStage(const LoopStage&) = delete;
   LoopStage& operator=(const LoopStage&) = delete;
@@ -53,6 +55,7 @@ class LoopStage {
   Atlas& atlas_;
   bool enabled_;
   bool concurrent_;
+  CpuLedger* cpu_;
   std::vector<std::unique_ptr<LoopDetector>> detectors_;  // per map
   std::vector<LoopRecord> records_;
   std::thread global_ba_thread_;

@@ -29,6 +29,9 @@ void MappingStage::process(const KeyframeJob& job, const std::atomic<bool>* newe
   record.ba_outliers = stats.ba_outliers;
   record.culled_keyframes = stats.culled_keyframes;
   record.ba_ms = stats.ba_ms;
+  record.shared_lock = stats.shared;
+  record.exclusive_lock = stats.exclusive;
+  record.cpu_ms = stats.cpu_ms;
   record.total_ms = time.milliseconds();
   records_.push_back(record);
 }

@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/stopwatch.h"
+#include "core/timing.h"
 #include "io/run_record.h"
 #include "map/map_file.h"
 #include "place/vocabulary_io.h"
@@ -97,7 +98,7 @@ class SlamPipeline {
                   masker_.get()),
         mapping_(config.mapping, geometry_, extractor_.scales(), atlas_),
         loop_(config, geometry_, extractor_.scales(), atlas_, vocabulary_.has_value() && !options.localize,
-              !options.sequential) {
+              !options.sequential, &cpu_) {
     if (config.loop.enabled && !vocabulary_) spdlog::warn("loop.enabled needs place.vocabulary: no loop closing");
     if (options.localize && options.load_map.empty())
       throw Error("--localize needs --load-map (the map to localise in)");
@@ -123,6 +124,7 @@ class SlamPipeline {
   MapContext map_context() const;
 
   const RunOptions& options_;
+  CpuLedger cpu_;  // per-thread CPU seconds, added by each thread as it ends
   const FrameSource source_;
   FrameReader reader_;
   const RunGeometry geometry_;
@@ -142,8 +144,10 @@ class SlamPipeline {
 
 void SlamPipeline::process(const Frame& frame, MappingRunner& mapping) {
   const Stopwatch time;
+  const double cpu_start = thread_cpu_ms();
   TrackedFrame tracked = tracking_.process(preparation_.process(frame), mapping.waiting());
   FrameRecord& record = tracked.record;
+  record.cpu_ms = thread_cpu_ms() - cpu_start;
   if (tracked.keyframe) {
     const Stopwatch handover;
     mapping.submit(*tracked.keyframe);
@@ -225,13 +229,15 @@ RunRecord SlamPipeline::record(const RunSummary& summary) const {
   record.keyframes = mapping_.records();
   record.loops = loop_.records();
   record.summary.loops = record.loops.size();
+  record.summary.cpu_seconds = cpu_.entries();
+  record.summary.cpu_seconds.emplace_back("process", process_cpu_seconds());
   return record;
 }
 
 RunSummary SlamPipeline::run() {
   std::exception_ptr error;
   {
-    StageRunners runners = make_stage_runners(!options_.sequential, reader_, mapping_, loop_);
+    StageRunners runners = make_stage_runners(!options_.sequential, reader_, mapping_, loop_, cpu_);
     try {
       run_frames(runners);
       runners.mapping->finish();  // local mapping maps what is still queued, then stops
@@ -246,6 +252,7 @@ RunSummary SlamPipeline::run() {
     }
     runners.frames->stop();
   }
+  cpu_.add_this_thread("main");
   RunSummary summary = summarise();
   if (!records_.empty()) {
     RunRecord run_record = record(summary);

@@ -1,6 +1,7 @@
 #include "system/stage_runners.h"
 
 #include <functional>
+#include <string>
 
 namespace sp {
 
@@ -23,7 +24,7 @@ class ReaderFeed final : public FrameFeed {
 // tracking thread otherwise.
 class PrefetchingFeed final : public FrameFeed {
  public:
-  explicit PrefetchingFeed(FrameReader& reader) : reader_(reader), queue_(kFramesAhead) {
+  PrefetchingFeed(FrameReader& reader, CpuLedger& cpu) : reader_(reader), cpu_(cpu), queue_(kFramesAhead) {
     thread_ = std::thread([this] { read(); });
   }
   ~PrefetchingFeed() override { stop(); }
@@ -53,9 +54,11 @@ class PrefetchingFeed final : public FrameFeed {
       error_ = std::current_exception();
     }
     queue_.close();
+    cpu_.add_this_thread("reader");
   }
 
   FrameReader& reader_;
+  CpuLedger& cpu_;
   BoundedQueue<Frame> queue_;
   std::exception_ptr error_;
   std::thread thread_;
@@ -82,7 +85,8 @@ class InlineKeyframes final : public MappingRunner {
 class KeyframeWorker {
  public:
   using Work = std::function<void(const KeyframeJob&, const BoundedQueue<KeyframeJob>&)>;
-  KeyframeWorker(std::size_t capacity, Work work) : queue_(capacity), work_(std::move(work)) {
+  KeyframeWorker(std::size_t capacity, Work work, std::string name, CpuLedger& cpu)
+      : queue_(capacity), work_(std::move(work)), name_(std::move(name)), cpu_(cpu) {
     thread_ = std::thread([this] { run(); });
   }
   ~KeyframeWorker() {
@@ -110,10 +114,13 @@ class KeyframeWorker {
       error_ = std::current_exception();
       queue_.close();
     }
+    cpu_.add_this_thread(name_);
   }
 
   BoundedQueue<KeyframeJob> queue_;
   Work work_;
+  std::string name_;
+  CpuLedger& cpu_;
   std::exception_ptr error_;
   std::thread thread_;
 };
@@ -122,14 +129,17 @@ class KeyframeWorker {
 // local mapping is done with it.
 class KeyframeThreads final : public MappingRunner {
  public:
-  KeyframeThreads(MappingStage& mapping, LoopStage& loop)
+  KeyframeThreads(MappingStage& mapping, LoopStage& loop, CpuLedger& cpu)
       : loop_(loop),
-        loop_worker_(kKeyframeQueue, [&loop](const KeyframeJob& job, const auto&) { loop.process(job); }),
-        mapping_worker_(kKeyframeQueue,
-                        [this, &mapping](const KeyframeJob& job, const BoundedQueue<KeyframeJob>& queue) {
-                          mapping.process(job, &queue.has_waiting(), queue.size());
-                          loop_worker_.push(job);
-                        }) {}
+        loop_worker_(
+            kKeyframeQueue, [&loop](const KeyframeJob& job, const auto&) { loop.process(job); }, "loop", cpu),
+        mapping_worker_(
+            kKeyframeQueue,
+            [this, &mapping](const KeyframeJob& job, const BoundedQueue<KeyframeJob>& queue) {
+              mapping.process(job, &queue.has_waiting(), queue.size());
+              loop_worker_.push(job);
+            },
+            "mapping", cpu) {}
 
   void submit(const KeyframeJob& job) override { mapping_worker_.push(job); }
   std::size_t waiting() const override { return mapping_worker_.waiting(); }
@@ -158,11 +168,12 @@ class KeyframeThreads final : public MappingRunner {
 
 }  // namespace
 
-StageRunners make_stage_runners(bool threaded, FrameReader& reader, MappingStage& mapping, LoopStage& loop) {
+StageRunners make_stage_runners(bool threaded, FrameReader& reader, MappingStage& mapping, LoopStage& loop,
+                                CpuLedger& cpu) {
   StageRunners runners;
   if (threaded) {
-    runners.frames = std::make_unique<PrefetchingFeed>(reader);
-    runners.mapping = std::make_unique<KeyframeThreads>(mapping, loop);
+    runners.frames = std::make_unique<PrefetchingFeed>(reader, cpu);
+    runners.mapping = std::make_unique<KeyframeThreads>(mapping, loop, cpu);
   } else {
     runners.frames = std::make_unique<ReaderFeed>(reader);
     runners.mapping = std::make_unique<InlineKeyframes>(mapping, loop);

@@ -17,6 +17,7 @@
 #include <utility>
 
 #include "core/bounded_queue.h"
+#include "core/timing.h"
 #include "io/frame_source.h"
 #include "system/loop_stage.h"
 #include "system/mapping_stage.h"
@@ -50,6 +51,8 @@ struct StageRunners {
   std::unique_ptr<MappingRunner> mapping;
 };
 
-StageRunners make_stage_runners(bool threaded, FrameReader& reader, MappingStage& mapping, LoopStage& loop);
+// Threads record their CPU time in `cpu` when they end (reader, mapping, loop).
+StageRunners make_stage_runners(bool threaded, FrameReader& reader, MappingStage& mapping, LoopStage& loop,
+                                CpuLedger& cpu);
 
 }  // namespace sp

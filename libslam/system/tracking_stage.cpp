@@ -34,6 +34,18 @@ void TrackingStage::place(const TrackResult& result, const Timestamp& stamp) {
   placements_.push_back(placement);
 }
 
+void TrackingStage::record_times(const TrackTimes& times, FrameRecord& record) {
+  record.motion_ms = times.motion_ms;
+  record.reference_ms = times.reference_ms;
+  record.local_map_ms = times.local_map_ms;
+  record.optimise_ms = times.optimise_ms;
+  record.update_ms = times.update_ms;
+  record.shared_lock = times.shared;
+  record.exclusive_lock = times.exclusive;
+  record.local_keyframes = times.local_keyframes;
+  record.local_points = times.local_points;
+}
+
 void TrackingStage::record_relocalisation(const RelocalisationAttempt& attempt, FrameRecord& record) {
   if (!attempt.attempted) return;
   record.relocalisation =
@@ -51,6 +63,7 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
   const Stopwatch time;
   const TrackResult result = tracker_.track(std::move(frame.tracking), atlas_);
   record.track_ms = time.milliseconds();
+  record_times(result.times, record);
   if (result.new_map) ++losses_;
   record.state = to_string(result.state);
   record.map = result.map;

@@ -53,6 +53,7 @@ class TrackingStage {
  private:
   std::size_t erase_late_dynamic(const PreparedFrame& frame);
   void place(const TrackResult& result, const Timestamp& stamp);
+  static void record_times(const TrackTimes& times, FrameRecord& record);
   static void record_relocalisation(const RelocalisationAttempt& attempt, FrameRecord& record);
 
   Tracker tracker_;

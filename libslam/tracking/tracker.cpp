@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <mutex>
+#include <optional>
 #include <shared_mutex>
 
 #include "core/error.h"
@@ -88,7 +89,7 @@ std::size_t Tracker::match_reference(TrackingFrame& frame, const Map& map, std::
   return matches.size();
 }
 
-std::vector<Id> Tracker::local_points(const Map& map, const std::vector<Id>& matched) const {
+std::vector<Id> Tracker::local_points(const Map& map, const std::vector<Id>& matched, TrackTimes& times) const {
   std::map<Id, int> votes;
   for (Id id : matched) {
     const MapPoint* p = id == kNoId ? nullptr : map.point(id);
@@ -101,7 +102,10 @@ std::vector<Id> Tracker::local_points(const Map& map, const std::vector<Id>& mat
     for (Id other : map.best_covisible(keyframe, static_cast<std::size_t>(options_.local_keyframes)))
       keyframes.insert(other);
   }
-  return map.points_seen_by(keyframes);
+  std::vector<Id> points = map.points_seen_by(keyframes);
+  times.local_keyframes = keyframes.size();
+  times.local_points = points.size();
+  return points;
 }
 
 bool Tracker::need_keyframe(const TrackingFrame& frame, const Map& map, const std::vector<Id>& matched) const {
@@ -228,10 +232,12 @@ SE3 Tracker::predicted_pose() const {
 
 // Under the map's shared lock: the motion model (then a wider window), else the reference
 // keyframe. Returns the inliers of the pose optimisation; T_cw and matched hold the estimate.
-std::size_t Tracker::initial_pose(TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched) const {
+std::size_t Tracker::initial_pose(TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
+                                  TrackTimes& times) const {
   const auto enough = [&](std::size_t count) { return count >= static_cast<std::size_t>(options_.min_motion_matches); };
   std::size_t inliers = 0;
   if (velocity_ && lost_frames_ <= options_.motion_model_after_loss) {
+    const Stopwatch motion;
     std::size_t found =
         search_.match_by_projection(frame, last_matched_, map, T_cw, options_.motion_radius_px, matched);
     if (!enough(found)) {
@@ -239,14 +245,26 @@ std::size_t Tracker::initial_pose(TrackingFrame& frame, const Map& map, SE3& T_c
       found = search_.match_by_projection(frame, last_matched_, map, T_cw, kWiderRadius * options_.motion_radius_px,
                                           matched);
     }
-    if (enough(found)) inliers = search_.optimize(frame, map, T_cw, matched);
+    times.motion_ms += motion.milliseconds();
+    if (enough(found)) inliers = optimise(frame, map, T_cw, matched, times);
   }
   if (!enough(inliers)) {
     std::fill(matched.begin(), matched.end(), kNoId);
     T_cw = last_T_cw_;
-    inliers = enough(match_reference(frame, map, matched)) ? search_.optimize(frame, map, T_cw, matched) : 0;
+    const Stopwatch reference;
+    const bool matched_enough = enough(match_reference(frame, map, matched));
+    times.reference_ms += reference.milliseconds();
+    inliers = matched_enough ? optimise(frame, map, T_cw, matched, times) : 0;
   }
   return enough(inliers) ? inliers : 0;
+}
+
+std::size_t Tracker::optimise(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
+                              TrackTimes& times) const {
+  const Stopwatch time;
+  const std::size_t inliers = search_.optimize(frame, map, T_cw, matched);
+  times.optimise_ms += time.milliseconds();
+  return inliers;
 }
 
 // Under the map's shared lock: the local map's points projected with the estimate, matched, and
@@ -254,11 +272,13 @@ std::size_t Tracker::initial_pose(TrackingFrame& frame, const Map& map, SE3& T_c
 std::size_t Tracker::refine_with_local_map(const TrackingFrame& frame, const Map& map, SE3& T_cw,
                                            std::vector<Id>& matched, std::vector<Id>& local,
                                            TrackResult& result) const {
-  local = local_points(map, matched);
+  const Stopwatch search;
+  local = local_points(map, matched, result.times);
   search_.match_by_projection(frame, local, map, T_cw, options_.local_map_radius_px, matched);
+  result.times.local_map_ms += search.milliseconds();
   result.matches =
       static_cast<std::size_t>(std::count_if(matched.begin(), matched.end(), [](Id id) { return id != kNoId; }));
-  return search_.optimize(frame, map, T_cw, matched);
+  return optimise(frame, map, T_cw, matched, result.times);
 }
 
 // Under the map's exclusive lock: the point statistics culling relies on, and a keyframe when the
@@ -297,15 +317,21 @@ SE3 Tracker::follow_anchor(const PoseAnchor& anchor, const Map& map, const SE3& 
 void Tracker::accept(TrackingFrame& frame, Map& map, SE3 T_cw, const std::vector<Id>& matched,
                      const std::vector<Id>& local, const PoseAnchor& anchor, TrackResult& result) {
   {
-    std::unique_lock exclusive(map.mutex(), std::defer_lock);
-    std::shared_lock shared(map.mutex(), std::defer_lock);
+    using Exclusive = TimedLock<std::unique_lock<std::shared_mutex>>;
+    using Shared = TimedLock<std::shared_lock<std::shared_mutex>>;
+    std::optional<Exclusive> exclusive;
+    std::optional<Shared> shared;
     if (localize_) {
-      shared.lock();
+      shared.emplace(map.mutex(), result.times.shared);
     } else {
-      exclusive.lock();
+      exclusive.emplace(map.mutex(), result.times.exclusive);
     }
     T_cw = follow_anchor(anchor, map, T_cw);
-    if (!localize_) update_map(frame, map, T_cw, matched, local, result);
+    if (!localize_) {
+      const Stopwatch update;
+      update_map(frame, map, T_cw, matched, local, result);
+      result.times.update_ms += update.milliseconds();
+    }
     velocity_ = T_cw * last_T_cw_.inverse();
     last_T_cw_ = T_cw;
     remember_reference_pose(map);
@@ -340,7 +366,7 @@ bool Tracker::relocalise_into(TrackingFrame& frame, Atlas& atlas, const std::vec
     Relocalisation found;
     PoseAnchor anchor;
     {
-      std::shared_lock lock(map.mutex());
+      const TimedLock<std::shared_lock<std::shared_mutex>> lock(map.mutex(), result.times.shared);
       found = relocaliser_.relocalise(frame, map);
       attempt.candidates += found.candidates;
       attempt.inliers = std::max(attempt.inliers, found.inliers);
@@ -384,6 +410,35 @@ void Tracker::start_in_loaded_maps(bool localize) {
   state_ = TrackingState::NotInitialized;
 }
 
+void Tracker::track_without_map(TrackingFrame& frame, Atlas& atlas, TrackResult& result) {
+  if (needs_new_map_) {
+    // Lost for good: every map may know this place (the active one first); only a frame no map
+    // knows starts a new one, and only once it can (no empty maps while the images are dark).
+    const std::size_t active = atlas.active_index();
+    std::vector<std::size_t> every;
+    for (std::size_t m = atlas.size(); m-- > 0;) every.push_back(m);
+    std::stable_partition(every.begin(), every.end(), [&](std::size_t m) { return m == active; });
+    if (relocalise_into(frame, atlas, every, result)) return;
+    if (localize_ || frame.depth.matched() < static_cast<std::size_t>(options_.init_min_points)) {
+      result.state = state_;
+      return;
+    }
+    atlas.start_new_map();
+    needs_new_map_ = false;
+    reference_ = kNoId;
+    frames_in_map_ = 0;
+    result.new_map = true;
+    result.map = atlas.active_index();
+  }
+  Map& map = atlas.active();
+  const TimedLock<std::unique_lock<std::shared_mutex>> lock(map.mutex(), result.times.exclusive);
+  if (initialize(frame, map, result)) {
+    state_ = TrackingState::Ok;
+    lost_frames_ = 0;
+  }
+  result.state = state_;
+}
+
 TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
   TrackResult result;
   const std::size_t active = atlas.active_index();
@@ -397,31 +452,7 @@ TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
     state_ = TrackingState::NotInitialized;
   }
   if (state_ == TrackingState::NotInitialized) {
-    if (needs_new_map_) {
-      // Lost for good: every map may know this place (the active one first); only a frame no map
-      // knows starts a new one, and only once it can (no empty maps while the images are dark).
-      std::vector<std::size_t> every;
-      for (std::size_t m = atlas.size(); m-- > 0;) every.push_back(m);
-      std::stable_partition(every.begin(), every.end(), [&](std::size_t m) { return m == active; });
-      if (relocalise_into(frame, atlas, every, result)) return result;
-      if (localize_ || frame.depth.matched() < static_cast<std::size_t>(options_.init_min_points)) {
-        result.state = state_;
-        return result;
-      }
-      atlas.start_new_map();
-      needs_new_map_ = false;
-      reference_ = kNoId;
-      frames_in_map_ = 0;
-      result.new_map = true;
-      result.map = atlas.active_index();
-    }
-    Map& map = atlas.active();
-    std::unique_lock lock(map.mutex());
-    if (initialize(frame, map, result)) {
-      state_ = TrackingState::Ok;
-      lost_frames_ = 0;
-    }
-    result.state = state_;
+    track_without_map(frame, atlas, result);
     return result;
   }
   const bool try_older = state_ == TrackingState::Ok && !older.empty() &&
@@ -433,10 +464,10 @@ TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
   std::vector<Id> local;
   PoseAnchor anchor;
   {
-    std::shared_lock lock(map.mutex());
+    const TimedLock<std::shared_lock<std::shared_mutex>> lock(map.mutex(), result.times.shared);
     follow_corrections(map);
     T_cw = predicted_pose();
-    if (initial_pose(frame, map, T_cw, matched) > 0) {
+    if (initial_pose(frame, map, T_cw, matched, result.times) > 0) {
       result.inliers = refine_with_local_map(frame, map, T_cw, matched, local, result);
     }
     anchor = anchor_of(map);

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "camera/pinhole.h"
+#include "core/timing.h"
 #include "map/map.h"
 #include "optim/reprojection.h"
 #include "place/place_options.h"
@@ -37,6 +38,18 @@ struct RelocalisationAttempt {
   double milliseconds = 0.0;
 };
 
+// Where one frame's tracking time went (run.json frames[].times_ms / locks / local_map).
+struct TrackTimes {
+  double motion_ms = 0.0;                             // motion-model search by projection (both windows)
+  double reference_ms = 0.0;                          // reference-keyframe fallback matching
+  double local_map_ms = 0.0;                          // collecting the local map and searching it by projection
+  double optimise_ms = 0.0;                           // every pose optimisation of the frame
+  double update_ms = 0.0;                             // under the exclusive lock: point statistics and the keyframe
+  LockTimes shared;                                   // the map's shared lock (estimation)
+  LockTimes exclusive;                                // the map's exclusive lock (updating the map)
+  std::size_t local_keyframes = 0, local_points = 0;  // the local map searched
+};
+
 struct TrackResult {
   TrackingState state = TrackingState::NotInitialized;
   SE3 T_cw = SE3::Identity();                // valid when state == Ok
@@ -49,6 +62,7 @@ struct TrackResult {
   std::size_t matches = 0;
   std::size_t inliers = 0;
   RelocalisationAttempt relocalisation;
+  TrackTimes times;
 };
 
 // A link between two maps of the atlas: tracking was in `from` and relocalised into `to` at frame
@@ -82,9 +96,14 @@ class Tracker {
 
  private:
   bool initialize(TrackingFrame& frame, Map& map, TrackResult& result);
-  std::size_t initial_pose(TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched) const;
+  // Not tracking (lost for good, or before the first map): relocalise anywhere, else start a map.
+  void track_without_map(TrackingFrame& frame, Atlas& atlas, TrackResult& result);
+  std::size_t initial_pose(TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
+                           TrackTimes& times) const;
   std::size_t refine_with_local_map(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
                                     std::vector<Id>& local, TrackResult& result) const;
+  std::size_t optimise(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
+                       TrackTimes& times) const;
   bool relocalise_into(TrackingFrame& frame, Atlas& atlas, const std::vector<std::size_t>& maps, TrackResult& result);
   // Where a pose was estimated: the reference keyframe's pose then and the map's correction count.
   struct PoseAnchor {
@@ -101,7 +120,7 @@ class Tracker {
   void update_map(TrackingFrame& frame, Map& map, const SE3& T_cw, const std::vector<Id>& matched,
                   const std::vector<Id>& local, TrackResult& result);
   std::size_t match_reference(TrackingFrame& frame, const Map& map, std::vector<Id>& matched) const;
-  std::vector<Id> local_points(const Map& map, const std::vector<Id>& matched) const;
+  std::vector<Id> local_points(const Map& map, const std::vector<Id>& matched, TrackTimes& times) const;
   bool need_keyframe(const TrackingFrame& frame, const Map& map, const std::vector<Id>& matched) const;
   Id make_keyframe(TrackingFrame& frame, Map& map, const SE3& T_cw, const std::vector<Id>& matched,
                    std::size_t min_new_points);

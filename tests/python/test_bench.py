@@ -60,6 +60,11 @@ def test_bench_runs_every_cell_reports_medians_and_resumes(tmp_path, capsys):
     assert noisy["min"] < noisy["max"]
     text = (out / "report.md").read_text()
     assert "| fixture | precise | 3/3 |" in text
+    # Per-frame times pooled over the cell's runs (the stand-in's 40 frames x 3 runs).
+    timing = cells["precise"]["timing_ms"]
+    assert set(timing) == {"lookup", "total"}
+    assert timing["total"]["median"] <= timing["total"]["p90"] <= timing["total"]["p99"]
+    assert "## Timing per frame" in text and "| fixture | precise | total |" in text
     assert (out / "figures" / "ape_rmse.png").stat().st_size > 1000
     calls = (out / "runs" / "fixture" / "precise" / "calls.log").read_text().split()
     assert len(calls) == 3
@@ -224,3 +229,24 @@ def test_stride_errors_name_the_key_and_the_value(tmp_path):
     matrix.write_text(matrix.read_text().replace("repeats: 1\n", "repeats: 1\nstrides: [1, 1]\n"))
     with pytest.raises(StillpointError, match="strides: expected a list of different whole numbers"):
         load_matrix(matrix)
+
+
+def test_timing_prints_percentiles_per_window_and_names_bad_input(tmp_path, capsys):
+    from stillpoint.cli import timing
+
+    run = tmp_path / "run"
+    run.mkdir()
+    frames = [{"times_ms": {"track": float(i), "total": 2.0 * i}} for i in range(10)]
+    (run / "run.json").write_text(json.dumps({"frames": frames}))
+    rows = timing.timing_table([run], 5, ["track"])
+    assert [row[1] for row in rows] == ["0-4", "5-9"]
+    assert rows[0][3:] == [2.0, pytest.approx(3.6), pytest.approx(3.96)]  # median, p90, p99 of 0..4
+    assert rows[1][3] == 7.0
+    assert timing.show([run], None, None) == 0
+    assert "total" in capsys.readouterr().out
+    with pytest.raises(StillpointError, match="no stage lock_wait; the run has track, total"):
+        timing.timing_table([run], None, ["lock_wait"])
+    with pytest.raises(StillpointError, match=r"no run\.json"):
+        timing.timing_table([tmp_path], None, None)
+    with pytest.raises(StillpointError, match="--windows must be >= 1"):
+        timing.timing_table([run], 0, None)

@@ -25,8 +25,16 @@ def calls(out: Path, configuration: str) -> list[str]:
 
 
 def report(out: Path) -> tuple[str, dict]:
+    """report.md and report.json without what differs between any two runs: the measured times
+    (and the output folder's name)."""
     text = (out / "report.json").read_text().replace(str(out.resolve()), "OUT").replace(str(out), "OUT")
-    return (out / "report.md").read_text(), json.loads(text)
+    data = json.loads(text)
+    for cell in data["cells"]:
+        assert cell.pop("timing_ms")["total"]["p99"] >= 0
+    markdown = (out / "report.md").read_text()
+    timing_start = markdown.index("## Timing per frame")
+    timing_end = markdown.find("\n## ", timing_start + 1)
+    return markdown[:timing_start] + (markdown[timing_end:] if timing_end >= 0 else ""), data
 
 
 def test_a_local_cluster_gives_the_local_report_and_resumes(tmp_path):

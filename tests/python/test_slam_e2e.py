@@ -102,10 +102,32 @@ def test_simulated_rgbd_tracks_every_frame_within_the_ate_threshold(binary, sim_
     assert run["summary"]["maps"] == 1 and run["summary"]["losses"] == 0
     assert all(frame["state"] == "OK" for frame in run["frames"])
     assert {"extract", "track", "total"} <= set(run["frames"][10]["times_ms"])
+    assert_time_accounting(run)
     keyframes = (out / "KeyFrameTrajectory.txt").read_text().splitlines()
     assert 3 <= len(keyframes) == run["summary"]["keyframes"]
     ply = (out / "map.ply").read_text().splitlines()
     assert ply[0] == "ply" and any(line.startswith("element vertex") for line in ply[:5])
+
+
+TRACK_STEPS = ("track_motion", "track_reference", "track_local_map", "track_optimise", "track_update")
+
+
+def assert_time_accounting(run: dict) -> None:
+    """The instrumented times add up: the tracking steps lie inside `track`, lock waits inside the
+    steps' wall time, CPU time per frame is positive, every thread reported its CPU time."""
+    slack_ms = 0.5  # the steps are timed one by one; `track` also has the bookkeeping between them
+    for frame in run["frames"][1:]:
+        times = frame["times_ms"]
+        assert sum(times[step] for step in TRACK_STEPS) <= times["track"] + slack_ms, frame["index"]
+        assert 0.0 <= times["lock_wait"] <= times["track"] + slack_ms
+        assert frame["cpu_ms"] > 0.0 and frame["local_map"]["points"] > 0
+        assert set(frame["locks"]) == {"shared", "exclusive"}
+        assert frame["locks"]["shared"]["hold_ms"] > 0.0  # every tracked frame estimates under it
+    for keyframe in run["keyframes"]:
+        assert keyframe["cpu_ms"] > 0.0 and keyframe["times_ms"]["exclusive_hold"] > 0.0
+    cpu = run["summary"]["cpu_seconds"]
+    assert {"main", "process"} <= set(cpu) and cpu["process"] >= cpu["main"] > 0.0
+    assert sum(v for k, v in cpu.items() if k != "process") <= cpu["process"] * 1.01
 
 
 def test_simulated_stereo_within_the_ate_threshold(binary, sim_stereo, tmp_path):
@@ -142,7 +164,10 @@ def test_threaded_mode_runs_and_writes_every_output(binary, sim_rgbd, tmp_path):
     assert result.returncode == 0, result.stderr[-3000:]
     rmse, _ = ate(sim_rgbd / "groundtruth.txt", out / "CameraTrajectory.txt")
     assert rmse < 2 * SIM_RGBD_ATE_M
-    assert json.loads((out / "run.json").read_text())["mode"] == "threaded"
+    run = json.loads((out / "run.json").read_text())
+    assert run["mode"] == "threaded"
+    assert_time_accounting(run)
+    assert {"reader", "mapping", "loop"} <= set(run["summary"]["cpu_seconds"])  # the threads' own
 
 
 def build_hard_sequence(source: Path, out: Path) -> dict[str, float]:

@@ -1,5 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
+#include <shared_mutex>
 #include <thread>
 
 #include "core/bounded_queue.h"
@@ -9,6 +13,7 @@
 #include "core/se3.h"
 #include "core/strings.h"
 #include "core/timestamp.h"
+#include "core/timing.h"
 
 namespace sp {
 namespace {
@@ -131,6 +136,55 @@ TEST(BoundedQueue, HasWaitingIsTrueExactlyWhileAnItemWaits) {
   EXPECT_TRUE(queue.has_waiting());  // the second still waits
   queue.pop();
   EXPECT_FALSE(queue.has_waiting());
+}
+
+TEST(Timing, TimedLockCountsTheWaitForAHolderAndItsOwnHold) {
+  std::shared_mutex mutex;
+  std::mutex signal_mutex;
+  std::condition_variable signal;
+  bool held = false;
+  constexpr auto kHeld = std::chrono::milliseconds(30);
+  std::thread holder([&] {
+    std::unique_lock lock(mutex);
+    {
+      std::lock_guard guard(signal_mutex);
+      held = true;
+    }
+    signal.notify_one();
+    std::this_thread::sleep_for(kHeld);
+  });
+  {
+    std::unique_lock wait(signal_mutex);
+    signal.wait(wait, [&] { return held; });
+  }
+  LockTimes times;
+  { const TimedLock<std::shared_lock<std::shared_mutex>> lock(mutex, times); }
+  holder.join();
+  // The holder slept with the lock for 30 ms after signalling: the wait cannot be shorter than
+  // what was left of that (a lower bound only; no upper bound on a loaded machine).
+  EXPECT_GT(times.wait_ms, 5.0);
+  EXPECT_GE(times.hold_ms, 0.0);
+  LockTimes uncontended;
+  { const TimedLock<std::unique_lock<std::shared_mutex>> lock(mutex, uncontended); }
+  EXPECT_LT(uncontended.wait_ms, times.wait_ms);
+}
+
+TEST(Timing, ThreadCpuTimeGrowsWithWorkAndTheLedgerSumsPerName) {
+  const double start = thread_cpu_ms();
+  volatile double sink = 0.0;
+  for (int i = 0; i < 5'000'000; ++i) sink = sink + 1e-9 * i;
+  EXPECT_GT(thread_cpu_ms(), start);
+  CpuLedger ledger;
+  std::thread([&] { ledger.add_this_thread("worker"); }).join();
+  std::thread([&] { ledger.add_this_thread("worker"); }).join();
+  ledger.add_this_thread("main");
+  const auto entries = ledger.entries();
+  ASSERT_EQ(entries.size(), 2u);
+  EXPECT_EQ(entries[0].first, "worker");
+  EXPECT_EQ(entries[1].first, "main");
+  EXPECT_GT(entries[1].second, 0.0);                           // this thread did the loop above
+  EXPECT_LE(entries[1].second, thread_cpu_ms() * 1e-3);        // recorded before now
+  EXPECT_GE(process_cpu_seconds(), entries[1].second * 0.99);  // the process includes this thread
 }
 
 }  // namespace

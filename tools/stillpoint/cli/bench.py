@@ -17,6 +17,7 @@ from stillpoint.io.atomic import write_text_atomically
 from stillpoint.io.datasets import find_groundtruth
 from stillpoint.paths import slam_binary
 from stillpoint.runner.bench import (
+    TIMING_PERCENTILES,
     TRAJECTORY_FILE,
     Cell,
     Matrix,
@@ -140,6 +141,7 @@ def report_markdown(matrix: Matrix, cells: list[Cell], figures: list[str]) -> st
             ]
         )
     lines.append(format_table(headers, rows, "md"))
+    lines += timing_markdown(cells)
     failures = [(cell, failure) for cell in cells for failure in cell.failed]
     if failures:
         lines += ["## Failed or lost runs", ""]
@@ -151,6 +153,20 @@ def report_markdown(matrix: Matrix, cells: list[Cell], figures: list[str]) -> st
     if figures:
         lines += ["## Figures", ""] + [f"![{name}](figures/{name})" for name in figures] + [""]
     return "\n".join(lines)
+
+
+def timing_markdown(cells: list[Cell]) -> list[str]:
+    """Per-frame times of run.json (track and its steps, lock waits, total), pooled over each
+    cell's finished runs."""
+    rows = [
+        [cell.sequence, cell.configuration, stage, *(f"{values[name]:.2f}" for name in TIMING_PERCENTILES)]
+        for cell in cells
+        for stage, values in cell.timing.items()
+    ]
+    if not rows:
+        return []
+    headers = ["sequence", "configuration", "stage", *(f"{name} ms" for name in TIMING_PERCENTILES)]
+    return ["## Timing per frame (all frames of the finished runs)", "", format_table(headers, rows, "md")]
 
 
 def write_figures(cells: list[Cell], folder: Path) -> list[str]:
@@ -233,6 +249,7 @@ def run_bench(
             "failed": c.failed,
             "metrics": c.metrics,
             "coverage": c.coverage,
+            "timing_ms": c.timing,
             "median_run": str(c.median_run) if c.median_run else None,
         }
         for c in cells

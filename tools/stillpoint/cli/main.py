@@ -7,13 +7,27 @@ import sys
 from collections.abc import Sequence
 
 from stillpoint import __version__
-from stillpoint.cli import bag, bench, compare, config, dataset, doctor, eval, masks, model, place, run, sim
+from stillpoint.cli import (
+    bag,
+    bench,
+    compare,
+    config,
+    dataset,
+    doctor,
+    eval,
+    masks,
+    model,
+    place,
+    run,
+    sim,
+    timing,
+)
 from stillpoint.errors import StillpointError
 
 EXIT_FAILURE = 1
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report it
 DEBUG_FLAG = "--debug"  # accepted anywhere on the command line
-SUBCOMMANDS = (doctor, run, sim, bag, eval, compare, bench, model, masks, place, config, dataset)
+SUBCOMMANDS = (doctor, run, sim, bag, eval, compare, bench, model, masks, place, config, dataset, timing)
 
 
 def build_parser() -> argparse.ArgumentParser:

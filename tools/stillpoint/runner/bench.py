@@ -482,6 +482,29 @@ class Cell:
     metrics: dict[str, dict[str, dict[str, float]]]  # metric -> stat -> {median, min, max}
     coverage: dict[str, float] | None
     median_run: Path | None  # the run whose APE rmse is the median (for figures)
+    # run.json per-frame times [ms], pooled over the frames of the finished runs: stage -> percentile
+    timing: dict[str, dict[str, float]] = field(default_factory=dict)
+
+
+TIMING_PERCENTILES = {"median": 50, "p90": 90, "p99": 99}
+
+
+def pooled_timing(folders: list[Path]) -> dict[str, dict[str, float]]:
+    """Median, p90 and p99 of each run.json frames[].times_ms stage over all frames of the runs."""
+    stages: dict[str, list[float]] = {}
+    for folder in folders:
+        try:
+            run = json.loads((folder / "run.json").read_text())
+        except (OSError, json.JSONDecodeError):
+            continue
+        for frame in run.get("frames") or []:
+            for stage, value in (frame.get("times_ms") or {}).items():
+                stages.setdefault(stage, []).append(float(value))
+    return {
+        stage: {name: float(np.percentile(values, q)) for name, q in TIMING_PERCENTILES.items()}
+        for stage, values in stages.items()
+        if values
+    }
 
 
 def _spread(values: list[float]) -> dict[str, float]:
@@ -522,6 +545,7 @@ def summarise(matrix: Matrix, specs: list[RunSpec]) -> list[Cell]:
                     metrics,
                     _spread(fractions) if fractions else None,
                     median_run,
+                    pooled_timing([spec.folder for spec, _ in records]),
                 )
             )
     return cells
