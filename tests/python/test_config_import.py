@@ -201,36 +201,78 @@ def test_imu_keys_are_kept_as_comments_and_stereo_thdepth_is_mapped(tmp_path, bi
     assert imported.mapped["Stereo.T_c1_c2"] == "camera.right_from_left (inverted)"
 
 
-def test_realsense_d435i_and_zed2i_settings(tmp_path, binary):
-    d435i = tmp_path / "RealSense_D435i.yaml"
-    d435i.write_text(
-        '%YAML:1.0\nFile.version: "1.0"\nCamera.type: "PinHole"\n'
-        "Camera1.fx: 382.613\nCamera1.fy: 382.613\nCamera1.cx: 320.183\nCamera1.cy: 236.455\n"
-        "Camera1.k1: 0.0\nCamera1.k2: 0.0\nCamera1.p1: 0.0\nCamera1.p2: 0.0\n"
-        "Camera.width: 640\nCamera.height: 480\nCamera.fps: 30\nCamera.RGB: 1\n"
-        "Stereo.ThDepth: 40.0\nStereo.b: 0.0499585\nRGBD.DepthMapFactor: 1000.0\n"
-        f"IMU.T_b_c1: {matrix(np.eye(4), 4, 4)}\nIMU.NoiseGyro: 1e-2\nIMU.Frequency: 200.0\n" + ORB_BLOCK
-    )
-    zed = tmp_path / "ZED2i.yaml"
-    zed.write_text(
-        '%YAML:1.0\nCamera.type: "PinHole"\nCamera.fx: 527.245\nCamera.fy: 527.245\n'
-        "Camera.cx: 646.44\nCamera.cy: 360.7\n"
-        "Camera.k1: 0.0\nCamera.k2: 0.0\nCamera.p1: 0.0\nCamera.p2: 0.0\n"
-        "Camera.width: 1280\nCamera.height: 720\nCamera.fps: 15.0\nCamera.bf: 63.2694\nThDepth: 40.0\n"
+D435I = {"fx": 382.613, "fy": 382.613, "cx": 320.183, "cy": 236.455}  # a colour camera at 640x480
+D435I_BASELINE, D435I_DEPTH_FACTOR = 0.0499585, 1000.0
+ZED2I = {"fx": 527.245, "fy": 527.245, "cx": 646.44, "cy": 360.7}  # rectified left camera, 1280x720
+ZED2I_BASELINE = 0.12
+
+
+def d435i_settings(version: str) -> str:
+    size = "Camera.width: 640\nCamera.height: 480\nCamera.fps: 30\nCamera.RGB: 1\n"
+    imu = f"IMU.T_b_c1: {matrix(np.eye(4), 4, 4)}\nIMU.NoiseGyro: 1e-2\nIMU.Frequency: 200.0\n"
+    if version == "1.0":
+        return (
+            '%YAML:1.0\nFile.version: "1.0"\nCamera.type: "PinHole"\n'
+            + pinhole_lines("Camera1", D435I)
+            + size
+            + f"Stereo.ThDepth: 40.0\nStereo.b: {D435I_BASELINE}\nRGBD.DepthMapFactor: {D435I_DEPTH_FACTOR}\n"
+            + imu
+            + ORB_BLOCK
+        )
+    return (
+        '%YAML:1.0\nCamera.type: "PinHole"\n'
+        + pinhole_lines("Camera", D435I)
+        + size
+        + f"Camera.bf: {D435I_BASELINE * D435I['fx']!r}\nThDepth: 40.0\n"
+        + f"DepthMapFactor: {D435I_DEPTH_FACTOR}\n"
+        + imu
         + ORB_BLOCK
     )
-    for source, expected in (
-        (d435i, {"type": "rgbd", "fx": 382.613, "depth_factor": 1000.0, "virtual_baseline": 0.0499585}),
+
+
+def zed2i_settings(version: str) -> str:
+    size = "Camera.width: 1280\nCamera.height: 720\nCamera.fps: 15.0\n"
+    if version == "1.0":
+        return (
+            '%YAML:1.0\nFile.version: "1.0"\nCamera.type: "Rectified"\n'
+            + "".join(f"Camera1.{k}: {v!r}\n" for k, v in ZED2I.items())
+            + size
+            + f"Stereo.b: {ZED2I_BASELINE}\nStereo.ThDepth: 40.0\n"
+            + ORB_BLOCK
+        )
+    return (
+        '%YAML:1.0\nCamera.type: "PinHole"\n'
+        + pinhole_lines("Camera", ZED2I)
+        + size
+        + f"Camera.bf: {ZED2I_BASELINE * ZED2I['fx']!r}\nThDepth: 40.0\n"
+        + ORB_BLOCK
+    )
+
+
+@pytest.mark.parametrize("version", ["pre-1.0", "1.0"])
+def test_realsense_d435i_and_zed2i_settings(tmp_path, binary, version):
+    for name, settings, expected in (
         (
-            zed,
-            {"type": "stereo", "fx": 527.245, "rectified": True, "baseline": 63.2694 / 527.245, "fps": 15.0},
+            "RealSense_D435i",
+            d435i_settings(version),
+            {"type": "rgbd", **D435I, "depth_factor": D435I_DEPTH_FACTOR, "virtual_baseline": D435I_BASELINE},
+        ),
+        (
+            "ZED2i",
+            zed2i_settings(version),
+            {"type": "stereo", **ZED2I, "rectified": True, "baseline": ZED2I_BASELINE, "fps": 15.0},
         ),
     ):
-        out = tmp_path / f"{source.stem}.stillpoint.yaml"
+        source = tmp_path / f"{name}.yaml"
+        source.write_text(settings)
+        out = tmp_path / f"{name}.stillpoint.yaml"
         assert cli.main(["config", "import", str(source), "--out", str(out)]) == 0
         camera = printed_camera(binary, out)
         for key, value in expected.items():
-            assert camera[key] == (pytest.approx(value) if isinstance(value, float) else value), key
+            assert camera[key] == (pytest.approx(value, rel=1e-12) if isinstance(value, float) else value), (
+                key
+            )
+    assert "IMU.NoiseGyro: 0.01" in (tmp_path / "RealSense_D435i.stillpoint.yaml").read_text()  # kept
 
 
 def test_size_sensor_and_bad_files_are_named(tmp_path, capsys):
