@@ -12,8 +12,7 @@ import numpy as np
 from stillpoint.core.compare import stage_times
 from stillpoint.core.tables import format_table
 from stillpoint.errors import StillpointError
-
-PERCENTILES = {"median": 50, "p90": 90, "p99": 99}
+from stillpoint.runner.bench import TIMING_PERCENTILES as PERCENTILES
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:

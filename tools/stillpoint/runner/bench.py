@@ -490,20 +490,23 @@ TIMING_PERCENTILES = {"median": 50, "p90": 90, "p99": 99}
 
 
 def pooled_timing(folders: list[Path]) -> dict[str, dict[str, float]]:
-    """Median, p90 and p99 of each run.json frames[].times_ms stage over all frames of the runs."""
-    stages: dict[str, list[float]] = {}
+    """Median, p90 and p99 of each run.json frames[].times_ms stage over all frames of the runs
+    (runs without a readable run.json or without per-frame times add nothing)."""
+    from stillpoint.core.compare import stage_times
+
+    pooled: dict[str, list[np.ndarray]] = {}
     for folder in folders:
         try:
-            run = json.loads((folder / "run.json").read_text())
-        except (OSError, json.JSONDecodeError):
+            times = stage_times(json.loads((folder / "run.json").read_text()))
+        except (OSError, json.JSONDecodeError, StillpointError):
             continue
-        for frame in run.get("frames") or []:
-            for stage, value in (frame.get("times_ms") or {}).items():
-                stages.setdefault(stage, []).append(float(value))
+        for stage, values in times.items():
+            pooled.setdefault(stage, []).append(values)
     return {
-        stage: {name: float(np.percentile(values, q)) for name, q in TIMING_PERCENTILES.items()}
-        for stage, values in stages.items()
-        if values
+        stage: {
+            name: float(np.percentile(np.concatenate(parts), q)) for name, q in TIMING_PERCENTILES.items()
+        }
+        for stage, parts in pooled.items()
     }
 
 
