@@ -104,6 +104,8 @@ ordered_json global_ba_json(const std::optional<GlobalBaRecord>& g) {
           {"points", g->points},
           {"observations", g->observations},
           {"propagated_keyframes", g->propagated},
+          {"iterations", g->iterations},
+          {"converged", g->converged},
           {"times_ms", {{"solve", g->solve_ms}, {"apply", g->apply_ms}}}};
 }
 

@@ -73,6 +73,8 @@ struct KeyframeRecord {
 struct GlobalBaRecord {
   bool applied = false;  // false: aborted by a newer loop (or the run ended first)
   std::size_t keyframes = 0, points = 0, observations = 0, propagated = 0;
+  int iterations = 0;      // solver iterations over both passes
+  bool converged = false;  // false: a pass stopped at loop.global_ba_iterations (or was aborted)
   double solve_ms = 0, apply_ms = 0;
 };
 

@@ -73,6 +73,7 @@ GlobalBaReport GlobalBundleAdjuster::run(Map& map, const std::atomic<bool>* abor
   ba.second_iterations = options_.global_ba_iterations;
   const BaResult result = bundle_adjust(problem.poses, problem.points, problem.observations, model_, ba, abort);
   report.solve_ms = solve.milliseconds();
+  report.solver = result.stats;
   if (raised(abort)) return report;
   const Stopwatch applying;
   std::unique_lock lock(map.mutex());

@@ -14,6 +14,7 @@
 
 #include "loop/loop_options.h"
 #include "map/map.h"
+#include "optim/bundle_adjustment.h"
 #include "optim/reprojection.h"
 
 namespace sp {
@@ -24,6 +25,7 @@ struct GlobalBaReport {
   std::size_t points = 0;
   std::size_t observations = 0;
   std::size_t propagated = 0;  // keyframes created during the solve, moved with their parents
+  BaSolveStats solver;         // iterations and whether the solve converged
   double solve_ms = 0.0;
   double apply_ms = 0.0;
 };

@@ -167,6 +167,42 @@ void Map::update_connections(Id keyframe_id) {
   if (k->parent == kNoId && best != kNoId && best < keyframe_id) k->parent = best;
 }
 
+bool Map::neighbours_linked_without(Id keyframe_id, int min_shared) const {
+  const KeyFrame* k = keyframe(keyframe_id);
+  if (!k || k->covisible.size() < 2) return true;
+  std::map<Id, std::size_t> index;  // neighbour -> its slot
+  for (const auto& [other, weight] : k->covisible) index.emplace(other, index.size());
+  // Points shared by each pair of neighbours, the erased keyframe's observations aside.
+  std::vector<std::vector<int>> shared(index.size(), std::vector<int>(index.size(), 0));
+  for (const auto& [other, slot] : index) {
+    const KeyFrame* o = keyframe(other);
+    if (!o) continue;
+    for (Id point_id : o->points) {
+      const MapPoint* p = point_id == kNoId ? nullptr : point(point_id);
+      if (!p) continue;
+      for (const auto& entry : p->observations) {
+        const auto it = index.find(entry.first);
+        if (it != index.end() && it->second > slot) ++shared[slot][it->second];
+      }
+    }
+  }
+  std::vector<bool> reached(index.size(), false);
+  std::vector<std::size_t> frontier = {0};
+  reached[0] = true;
+  while (!frontier.empty()) {
+    const std::size_t a = frontier.back();
+    frontier.pop_back();
+    for (std::size_t b = 0; b < index.size(); ++b) {
+      const int weight = a < b ? shared[a][b] : shared[b][a];
+      if (!reached[b] && weight >= min_shared) {
+        reached[b] = true;
+        frontier.push_back(b);
+      }
+    }
+  }
+  return std::all_of(reached.begin(), reached.end(), [](bool r) { return r; });
+}
+
 void Map::erase_keyframe(Id keyframe_id) {
   KeyFrame* k = keyframe(keyframe_id);
   if (!k) return;

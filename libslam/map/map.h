@@ -100,6 +100,12 @@ class Map {
   const std::map<Id, MapPoint>& points() const { return points_; }
   // The `count` keyframes sharing most points with `id`, best first (ties by id).
   std::vector<Id> best_covisible(Id id, std::size_t count) const;
+  // Whether the keyframe's covisible neighbours would still be joined to each other, through
+  // points at least `min_shared` of them share directly, if it were erased. A keyframe that is the
+  // only bridge between the keyframes before and after it (a fast turn: the next keyframe sees
+  // only this one's points) splits the map in two when erased: bundle adjustment then has nothing
+  // that ties the halves together, and a later loop correction breaks the map there.
+  bool neighbours_linked_without(Id keyframe, int min_shared) const;
   // The map points the given keyframes observe, each once, in id order (a local map).
   std::vector<Id> points_seen_by(const std::set<Id>& keyframes) const;
   // The keyframes that look like the place `bow` shows (see place/keyframe_database.h), grouped

@@ -279,6 +279,7 @@ std::size_t LocalMapper::cull_keyframes(Id keyframe, Map& map) {
       redundant += observers >= options_.redundant_observers ? 1 : 0;
     }
     if (total == 0 || redundant < options_.redundant_fraction * total) continue;
+    if (!map.neighbours_linked_without(candidate, Map::kCovisibilityEdge)) continue;
     // Frames tracked against the culled keyframe follow the keyframe that shares most of its points
     // (its geometry), not its spanning-tree parent: after a loop correction the two can differ by the
     // drift between them, and the frames belong with the points they were tracked on.

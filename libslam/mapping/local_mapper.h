@@ -11,7 +11,11 @@
 //   4. local bundle adjustment over the keyframe, its covisible neighbours and their points, with
 //      the other keyframes that see those points held fixed; outlier observations are removed;
 //   5. keyframe culling: a local keyframe whose points are (>= `redundant_fraction`) seen by at
-//      least `redundant_observers` other keyframes at the same or a finer scale is removed.
+//      least `redundant_observers` other keyframes at the same or a finer scale is removed, unless
+//      it is the only link between its covisible neighbours (Map::neighbours_linked_without):
+//      redundancy is judged point by point, and a keyframe whose earlier points are seen by the
+//      keyframes before it and whose later points by the keyframes after it is redundant by that
+//      test while being the one thing joining the two. ORB-SLAM's culling has no such guard.
 // The optimisation runs on a copy taken under a shared lock; results are written back under a
 // short exclusive lock, so tracking is blocked only for copies and write-backs.
 #include <atomic>

@@ -26,10 +26,11 @@ class StopCallback final : public ceres::IterationCallback {
   const std::atomic<bool>* stop_;
 };
 
-void solve(std::vector<PoseBlock>& poses, std::vector<Eigen::Vector3d>& points, const std::vector<BaPose>& input,
-           const std::vector<BaObservation>& observations, const std::vector<bool>& outlier,
-           const ProjectionModel& model, int iterations, bool robust, const BaOptions& options,
-           const std::atomic<bool>* stop) {
+// One pass; returns Ceres' summary.
+ceres::Solver::Summary solve(std::vector<PoseBlock>& poses, std::vector<Eigen::Vector3d>& points,
+                             const std::vector<BaPose>& input, const std::vector<BaObservation>& observations,
+                             const std::vector<bool>& outlier, const ProjectionModel& model, int iterations,
+                             bool robust, const BaOptions& options, const std::atomic<bool>* stop) {
   ceres::Problem::Options problem_options;
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
@@ -58,6 +59,15 @@ void solve(std::vector<PoseBlock>& poses, std::vector<Eigen::Vector3d>& points, 
   solver.callbacks.push_back(&callback);
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &problem, &summary);
+  return summary;
+}
+
+void add_pass(const ceres::Solver::Summary& summary, bool first, BaSolveStats& stats) {
+  stats.iterations += static_cast<int>(summary.iterations.size()) - 1;  // the first entry is the start
+  const bool converged = summary.termination_type == ceres::CONVERGENCE;
+  stats.converged = first ? converged : stats.converged && converged;
+  if (first) stats.initial_cost = summary.initial_cost;
+  stats.final_cost = summary.final_cost;
 }
 
 }  // namespace
@@ -70,15 +80,21 @@ BaResult bundle_adjust(const std::vector<BaPose>& input, const std::vector<Eigen
   for (const BaPose& p : input) poses.push_back(pose_to_block(p.T_cw));
   std::vector<Eigen::Vector3d> points = input_points;
   std::vector<bool> outlier(observations.size(), false);
+  BaSolveStats stats;
   if (!observations.empty()) {
-    solve(poses, points, input, observations, outlier, model, options.first_iterations, true, options, stop);
+    add_pass(solve(poses, points, input, observations, outlier, model, options.first_iterations, true, options, stop),
+             true, stats);
     for (std::size_t i = 0; i < observations.size(); ++i) {
       const BaObservation& o = observations[i];
       const double threshold = o.measurement.stereo() ? options.chi2_stereo : options.chi2_mono;
       outlier[i] = squared(model, o, poses[o.pose].data(), points[o.point].data()) > threshold;
     }
     if (!(stop && stop->load())) {
-      solve(poses, points, input, observations, outlier, model, options.second_iterations, false, options, stop);
+      add_pass(
+          solve(poses, points, input, observations, outlier, model, options.second_iterations, false, options, stop),
+          false, stats);
+    } else {
+      stats.converged = false;
     }
     for (std::size_t i = 0; i < observations.size(); ++i) {
       const BaObservation& o = observations[i];
@@ -90,6 +106,7 @@ BaResult bundle_adjust(const std::vector<BaPose>& input, const std::vector<Eigen
   for (const PoseBlock& p : poses) result.poses.push_back(block_to_pose(p.data()));
   result.points = std::move(points);
   result.outlier = std::move(outlier);
+  result.stats = stats;
   return result;
 }
 

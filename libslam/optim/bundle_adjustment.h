@@ -31,10 +31,20 @@ struct BaOptions {
   double chi2_stereo = kChi2Stereo95;
 };
 
+// How the solver's passes ended: a pass that stops at its iteration cap has not converged (its
+// result is still the best reached, but a caller that needs a converged map can see it).
+struct BaSolveStats {
+  int iterations = 0;       // over both passes
+  bool converged = false;   // both passes met Ceres' convergence tolerances
+  double initial_cost = 0;  // pass 1, robust
+  double final_cost = 0;    // pass 2, without the outliers
+};
+
 struct BaResult {
   std::vector<SE3> poses;
   std::vector<Eigen::Vector3d> points;
   std::vector<bool> outlier;  // per observation
+  BaSolveStats stats;
 };
 
 // stop: when given and set (by another thread) the solver ends after the current iteration; the

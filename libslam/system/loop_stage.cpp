@@ -40,6 +40,8 @@ GlobalBaRecord global_ba_record(const GlobalBaReport& report) {
   out.points = report.points;
   out.observations = report.observations;
   out.propagated = report.propagated;
+  out.iterations = report.solver.iterations;
+  out.converged = report.solver.converged;
   out.solve_ms = report.solve_ms;
   out.apply_ms = report.apply_ms;
   return out;

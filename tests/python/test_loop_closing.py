@@ -30,9 +30,19 @@ TRUE_LOOP_DISTANCE_M = 1.0
 # Measured on this sequence (docs/BENCHMARKS.md, "Loop closing"): sequential with loops 0.0118 m,
 # without 0.0411 m; the bound leaves margin for the platform.
 ATE_WITH_LOOPS_M = 0.020
-# Threaded runs depend on how far local mapping keeps up (local BA yields to newer keyframes): 0.0149 m
-# on a quiet machine, 0.036 m with clang-tidy and the test suite running beside it.
-THREADED_ATE_M = 0.05
+# Threaded runs depend on how far local mapping keeps up (local BA yields to newer keyframes), and so
+# on the machine's load: 0.012-0.016 m on a quiet machine, 0.012-0.018 m with four runs and a busy
+# loop sharing the 2 cores (docs/BENCHMARKS.md, "Loop closing"). Before keyframe culling kept the
+# only link between its neighbours, loaded runs split the map at a fast turn and global BA broke it
+# there (0.03-0.05 m, once 0.166 m in CI).
+THREADED_ATE_M = 0.03
+
+
+def run_summary(run: dict) -> str:
+    """What a failed assertion shows of a run: enough to tell a lost track from a bad loop."""
+    keys = ("frame", "candidate_frame", "correction", "global_ba")
+    loops = [{k: loop.get(k) for k in keys} for loop in run["loops"]]
+    return json.dumps({"summary": run["summary"], "loops": loops})
 
 
 def route_scene(folder: Path) -> Path:
@@ -147,6 +157,7 @@ def test_threaded_runs_close_the_loop_with_global_ba_beside_tracking(binary, mul
     dataset, _ = multi_lap
     run = slam(binary, dataset, tmp_path / "threaded")
     assert run["mode"] == "threaded" and run["complete"]
+    assert run["summary"]["losses"] == 0 and run["summary"]["maps"] == 1, run_summary(run)
     assert run["loops"], "the threaded run closed no loop"
     assert all(loop["global_ba"] is not None for loop in run["loops"])
-    assert ate(dataset, tmp_path / "threaded") < THREADED_ATE_M
+    assert ate(dataset, tmp_path / "threaded") < THREADED_ATE_M, run_summary(run)

@@ -11,8 +11,14 @@ namespace {
 constexpr int kPoints = 120;
 const PinholeOptions kIntrinsics{500.0, 500.0, 320.0, 240.0, 0, 0, 0, 0, 0};
 
-// Keyframes at x = 0, 0.05, ... looking down +z, all seeing the same points on the same level.
-void fill_redundant_map(Map& map, int keyframes, const std::vector<double>& scales) {
+// Whether keyframe k observes point i.
+using Observes = bool (*)(int k, int i, int keyframes);
+
+bool everyone(int, int, int) { return true; }
+
+// Keyframes at x = 0, 0.05, ... looking down +z, seeing the same points (those `observes` gives
+// them; every keyframe has a keypoint at each point's projection) on the same level.
+void fill_redundant_map(Map& map, int keyframes, const std::vector<double>& scales, Observes observes = everyone) {
   const PinholeCamera camera(kIntrinsics, 640, 480);
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> xy(-1.0, 1.0), z(3.0, 5.0);
@@ -32,6 +38,11 @@ void fill_redundant_map(Map& map, int keyframes, const std::vector<double>& scal
       kf.features.undistorted.push_back(uv);
     }
     kf.features.descriptors = descriptors.clone();
+    // A keypoint of a point the keyframe does not observe gets a descriptor of its own (random),
+    // so triangulation and fusion find nothing to add for it.
+    for (int i = 0; i < kPoints; ++i) {
+      if (!observes(k, i, keyframes)) descriptor_rng.fill(kf.features.descriptors.row(i), cv::RNG::UNIFORM, 0, 256);
+    }
     kf.depth.depth.assign(kPoints, DepthMeasurements::kNone);
     kf.depth.right_u.assign(kPoints, DepthMeasurements::kNone);
     map.add_keyframe(std::move(kf));
@@ -41,7 +52,9 @@ void fill_redundant_map(Map& map, int keyframes, const std::vector<double>& scal
     p.position = points[static_cast<std::size_t>(i)];
     p.first_keyframe = 0;
     const Id id = map.add_point(std::move(p));
-    for (int k = 0; k < keyframes; ++k) map.add_observation(id, k, i);
+    for (int k = 0; k < keyframes; ++k) {
+      if (observes(k, i, keyframes)) map.add_observation(id, k, i);
+    }
     map.update_point_statistics(id, scales);
   }
   for (int k = 0; k < keyframes; ++k) map.update_connections(k);
@@ -67,6 +80,25 @@ TEST(LocalMapper, CullsRedundantKeyframesAndKeepsTheirPosesRelativeToTheParent) 
     const SE3 T_kw = retired.second * parent->T_cw;
     EXPECT_NEAR(T_kw.translation().x(), -0.05 * static_cast<double>(id), 1e-6);
   }
+}
+
+// Seven keyframes: the first half of the points is seen by keyframes 0-3, the second half by 3-6.
+// Keyframe 3 is redundant point by point (every point it sees has three other observers) but it is
+// the only keyframe sharing points with both sides.
+bool halves_joined_by_keyframe_3(int k, int i, int) { return i < kPoints / 2 ? k <= 3 : k >= 3; }
+
+TEST(LocalMapper, KeepsARedundantKeyframeThatIsTheOnlyLinkBetweenItsNeighbours) {
+  const std::vector<double> scales{1.0, 1.2, 1.44};
+  Map map;
+  fill_redundant_map(map, 7, scales, halves_joined_by_keyframe_3);
+  ASSERT_FALSE(map.neighbours_linked_without(3, Map::kCovisibilityEdge));
+  EXPECT_TRUE(map.neighbours_linked_without(4, Map::kCovisibilityEdge));
+  const PinholeCamera camera(kIntrinsics, 640, 480);
+  LocalMapper mapper(MappingOptions{}, ProjectionModel{500, 500, 320, 240, 40}, camera, scales);
+  const MappingStats stats = mapper.process(6, map);
+  EXPECT_NE(map.keyframe(3), nullptr);
+  EXPECT_GE(stats.culled_keyframes, 1u);  // keyframes 4 and 5 are redundant and not bridges
+  EXPECT_EQ(map.keyframe(4) == nullptr || map.keyframe(5) == nullptr, true);
 }
 
 TEST(LocalMapper, KeepsKeyframesWithTheirOwnPoints) {

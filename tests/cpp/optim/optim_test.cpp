@@ -220,6 +220,18 @@ TEST(BundleAdjustment, PerturbedScenePullsBackToTheTruth) {
   for (std::size_t i = 0; i < observations.size(); ++i) flagged += result.outlier[i] ? 1 : 0;
   EXPECT_GE(flagged, 6);
   EXPECT_LE(flagged, 30);
+  // The solver's account: both passes converged within the default caps, and the cost fell.
+  EXPECT_TRUE(result.stats.converged);
+  EXPECT_GT(result.stats.iterations, 0);
+  EXPECT_LE(result.stats.iterations, BaOptions{}.first_iterations + BaOptions{}.second_iterations);
+  EXPECT_LT(result.stats.final_cost, result.stats.initial_cost);
+  // One iteration per pass cannot converge from this start: reported, not hidden.
+  BaOptions capped;
+  capped.first_iterations = 1;
+  capped.second_iterations = 1;
+  const BaResult short_run = bundle_adjust(poses, points_start, observations, kModel, capped);
+  EXPECT_FALSE(short_run.stats.converged);
+  EXPECT_EQ(short_run.stats.iterations, 2);
 }
 
 }  // namespace
