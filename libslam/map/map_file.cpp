@@ -171,9 +171,10 @@ void put_keyframe(Writer& w, const KeyFrame& k) {
     w.put(node);
     w.put_vector(features);
   }
+  w.put_vector(std::vector<Id>(k.loop_edges.begin(), k.loop_edges.end()));
 }
 
-KeyFrame get_keyframe(Reader& r) {
+KeyFrame get_keyframe(Reader& r, std::uint32_t version) {
   KeyFrame k;
   k.id = r.get<std::int64_t>();
   k.frame_index = static_cast<std::size_t>(r.get<std::uint64_t>());
@@ -217,6 +218,9 @@ KeyFrame get_keyframe(Reader& r) {
   for (auto& [node, features] : k.words.nodes) {
     node = r.get<NodeId>();
     features = r.get_vector<std::uint32_t>();
+  }
+  if (version >= kLoopEdgesSinceVersion) {
+    for (Id other : r.get_vector<Id>()) k.loop_edges.insert(other);
   }
   return k;
 }
@@ -331,7 +335,7 @@ void load_atlas(const std::filesystem::path& path, const MapContext& expected, A
   std::deque<Map> maps(count);
   for (Map& map : maps) {
     const Id next_keyframe = r.get<std::int64_t>(), next_point = r.get<std::int64_t>();
-    for (std::size_t n = r.get_size(1); n > 0; --n) map.restore_keyframe(get_keyframe(r));
+    for (std::size_t n = r.get_size(1); n > 0; --n) map.restore_keyframe(get_keyframe(r, version));
     for (std::size_t n = r.get_size(1); n > 0; --n) map.restore_point(get_point(r));
     map.set_next_ids(next_keyframe, next_point);
   }

@@ -1,7 +1,7 @@
 #pragma once
 // Atlas files (stillpoint-slam --save-map / --load-map; docs/formats.md, "Map files"): every map
 // of an atlas — keyframes with their features, depth, words and map-point references, map points
-// with their observations, covisibility and the spanning tree — in one versioned binary file,
+// with their observations, covisibility, the spanning tree and loop edges — in one versioned binary file,
 // with the camera and the vocabulary it was made with and a checksum over everything.
 //
 // A reader refuses, naming the file: a file that is not a Stillpoint map, a newer format version,
@@ -16,7 +16,9 @@
 namespace sp {
 
 inline constexpr char kMapMagic[8] = {'S', 'P', 'M', 'A', 'P', '\0', '\0', '\0'};
-inline constexpr std::uint32_t kMapFormatVersion = 1;
+// 2: keyframes carry their loop edges (loop closing). Version 1 files load, without loop edges.
+inline constexpr std::uint32_t kMapFormatVersion = 2;
+inline constexpr std::uint32_t kLoopEdgesSinceVersion = 2;
 
 // What a map depends on besides its own content.
 struct MapContext {

@@ -59,6 +59,8 @@ void fill(Atlas& atlas) {
   first.add_observation(p, b, 2);
   first.update_point_statistics(p, {1.0, 1.2, 1.44});
   first.update_connections(b);
+  first.keyframe(a)->loop_edges.insert(b);
+  first.keyframe(b)->loop_edges.insert(a);
   Map& second = atlas.start_new_map();
   second.add_keyframe(keyframe(40, 2.0));
 }
@@ -87,6 +89,8 @@ TEST(MapFile, SaveLoadSaveGivesTheSameBytesAndTheSameAtlas) {
   EXPECT_EQ(k.covisible, original.covisible);
   EXPECT_EQ(k.bow.words, original.bow.words);
   EXPECT_EQ(k.words.nodes, original.words.nodes);
+  EXPECT_EQ(k.loop_edges, (std::set<Id>{0}));
+  EXPECT_EQ(map.keyframes().at(0).loop_edges, (std::set<Id>{1}));
   EXPECT_EQ(map.points().at(0).observations, atlas.maps()[0].points().at(0).observations);
   EXPECT_EQ(map.indexed_keyframes(), 2u);  // the keyframe database is rebuilt from the words
   // New entities continue the saved ids.
@@ -111,9 +115,11 @@ TEST(MapFile, ForeignTruncatedNewerCorruptAndMismatchedFilesAreRefused) {
   write(dir / "cut.spmap", good.substr(0, good.size() / 2));
   EXPECT_NE(load("cut.spmap").find("corrupt or truncated"), std::string::npos);
   std::string newer = good;
-  newer[8] = 2;
+  newer[8] = static_cast<char>(kMapFormatVersion + 1);
   write(dir / "newer.spmap", newer);
-  EXPECT_NE(load("newer.spmap").find("map format version 2, newer than this build reads (1)"), std::string::npos);
+  const std::string expected_newer = "map format version " + std::to_string(kMapFormatVersion + 1) +
+                                     ", newer than this build reads (" + std::to_string(kMapFormatVersion) + ")";
+  EXPECT_NE(load("newer.spmap").find(expected_newer), std::string::npos);
   std::string flipped = good;
   flipped[good.size() / 2] ^= 0x01;
   write(dir / "flipped.spmap", flipped);
@@ -130,6 +136,39 @@ TEST(MapFile, ForeignTruncatedNewerCorruptAndMismatchedFilesAreRefused) {
             std::string::npos);
   EXPECT_EQ(target.size(), 1u);  // nothing was loaded by the refused files
   EXPECT_TRUE(target.maps()[0].keyframes().empty());
+}
+
+// The FNV-1a checksum map files end with (map_file.cpp), to build a file of an older version here.
+std::uint64_t fnv1a(const std::string& data) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (char c : data) {
+    h ^= static_cast<unsigned char>(c);
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+
+// A version-1 file (before loop edges) still loads: the same map without its loop edges.
+TEST(MapFile, Version1FilesLoadWithoutLoopEdges) {
+  TempDir dir;
+  Atlas atlas;
+  atlas.active().add_keyframe(keyframe(0, 0.0));  // one keyframe, no points, no loop edges
+  save_atlas(atlas, kContext, dir / "v2.spmap");
+  const std::string v2 = bytes(dir / "v2.spmap");
+  // The end of a version-2 file of this atlas: ... keyframe, its loop-edge count (u64 0), the
+  // point count (u64 0), the checksum (u64). Version 1 had no loop-edge count.
+  const std::size_t loop_count_at = v2.size() - 3 * sizeof(std::uint64_t);
+  std::string v1 = v2.substr(0, loop_count_at) + v2.substr(loop_count_at + 8, 8);
+  v1[8] = 1;
+  const std::uint64_t checksum = fnv1a(v1);
+  v1.append(reinterpret_cast<const char*>(&checksum), sizeof checksum);
+  write(dir / "v1.spmap", v1);
+  Atlas loaded;
+  load_atlas(dir / "v1.spmap", kContext, loaded);
+  ASSERT_EQ(loaded.maps()[0].keyframes().size(), 1u);
+  EXPECT_TRUE(loaded.maps()[0].keyframes().at(0).loop_edges.empty());
+  save_atlas(loaded, kContext, dir / "again.spmap");
+  EXPECT_EQ(bytes(dir / "again.spmap"), v2);  // saved again: the current version
 }
 
 }  // namespace
