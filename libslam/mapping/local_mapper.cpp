@@ -74,108 +74,91 @@ std::size_t LocalMapper::cull_points(Id keyframe, Map& map) {
   return culled;
 }
 
+namespace {
+
+// The keypoints of `k` without a map point that may gain one (not on a dynamic object).
+std::vector<int> unmatched_rows(const KeyFrame& k) {
+  std::vector<int> rows;
+  for (std::size_t i = 0; i < k.points.size(); ++i) {
+    if (k.points[i] == kNoId && !k.is_dynamic(i)) rows.push_back(static_cast<int>(i));
+  }
+  return rows;
+}
+
+}  // namespace
+
 std::size_t LocalMapper::triangulate(Id keyframe, Map& map) {
-  // Adding points never moves keyframes (std::map nodes are stable), so these pointers stay valid.
   std::size_t created = 0;
-  const double scale_factor = scale_step(scales_);
-  auto unmatched = [](const KeyFrame& k) {
-    std::vector<int> rows;
-    for (std::size_t i = 0; i < k.points.size(); ++i) {
-      if (k.points[i] == kNoId && !k.is_dynamic(i)) rows.push_back(static_cast<int>(i));
-    }
-    return rows;
-  };
-  auto normalised = [&](const KeyFrame& k, int i) {
-    const Eigen::Vector2d& uv = k.features.undistorted[static_cast<std::size_t>(i)];
-    return Eigen::Vector2d((uv.x() - model_.cx) / model_.fx, (uv.y() - model_.cy) / model_.fy);
-  };
-  auto reprojects = [&](const KeyFrame& k, int i, const Eigen::Vector3d& X) {
-    const Eigen::Vector3d p = k.T_cw * X;
-    if (p.z() <= 0) return false;
-    const double sigma = scales_[static_cast<std::size_t>(k.features.keypoints[static_cast<std::size_t>(i)].octave)];
-    const Eigen::Vector2d error = camera_.project_undistorted(p) - k.features.undistorted[static_cast<std::size_t>(i)];
-    return error.squaredNorm() <= kChi2Mono95 * sigma * sigma;
-  };
   for (Id neighbour : map.best_covisible(keyframe, static_cast<std::size_t>(options_.triangulation_neighbours))) {
-    const KeyFrame* current = map.keyframe(keyframe);
-    const KeyFrame* other = map.keyframe(neighbour);
-    if (!current || !other) continue;
-    const std::vector<int> rows_a = unmatched(*current), rows_b = unmatched(*other);
-    if (rows_a.empty() || rows_b.empty()) continue;
-    const cv::Mat a = descriptor_rows(current->features.descriptors, rows_a);
-    const cv::Mat b = descriptor_rows(other->features.descriptors, rows_b);
-    std::vector<std::pair<int, int>> pairs;
-    for (const Match& m : match_ratio(a, b, options_.triangulation_ratio, kStrictDistance)) {
-      pairs.emplace_back(rows_a[static_cast<std::size_t>(m.query)], rows_b[static_cast<std::size_t>(m.train)]);
-    }
-    for (const auto& [i, j] : pairs) {
-      if (current->points[static_cast<std::size_t>(i)] != kNoId || other->points[static_cast<std::size_t>(j)] != kNoId)
-        continue;
-      const auto X = sp::triangulate(current->T_cw, other->T_cw, normalised(*current, i), normalised(*other, j));
-      if (!X) continue;
-      if (parallax_cosine(current->T_cw, other->T_cw, *X) > options_.max_parallax_cosine) continue;
-      if (!reprojects(*current, i, *X) || !reprojects(*other, j, *X)) continue;
-      const double d1 = (*X - current->centre()).norm(), d2 = (*X - other->centre()).norm();
-      const double level_ratio =
-          scales_[static_cast<std::size_t>(current->features.keypoints[static_cast<std::size_t>(i)].octave)] /
-          scales_[static_cast<std::size_t>(other->features.keypoints[static_cast<std::size_t>(j)].octave)];
-      const double distance_ratio = d2 / d1;
-      if (distance_ratio * kScaleConsistency * scale_factor < level_ratio ||
-          distance_ratio > level_ratio * kScaleConsistency * scale_factor) {
-        continue;
-      }
-      MapPoint point;
-      point.position = *X;
-      point.first_keyframe = keyframe;
-      const Id id = map.add_point(std::move(point));
-      map.add_observation(id, keyframe, i);
-      map.add_observation(id, neighbour, j);
-      map.update_point_statistics(id, scales_);
-      recent_points_.push_back(id);
-      ++created;
-    }
+    created += triangulate_with(keyframe, neighbour, map);
   }
   return created;
 }
 
+std::size_t LocalMapper::triangulate_with(Id keyframe, Id neighbour, Map& map) {
+  // Adding points never moves keyframes (std::map nodes are stable), so these pointers stay valid.
+  const KeyFrame* current = map.keyframe(keyframe);
+  const KeyFrame* other = map.keyframe(neighbour);
+  if (!current || !other) return 0;
+  const std::vector<int> rows_a = unmatched_rows(*current), rows_b = unmatched_rows(*other);
+  if (rows_a.empty() || rows_b.empty()) return 0;
+  const cv::Mat a = descriptor_rows(current->features.descriptors, rows_a);
+  const cv::Mat b = descriptor_rows(other->features.descriptors, rows_b);
+  std::size_t created = 0;
+  for (const Match& m : match_ratio(a, b, options_.triangulation_ratio, kStrictDistance)) {
+    const int i = rows_a[static_cast<std::size_t>(m.query)], j = rows_b[static_cast<std::size_t>(m.train)];
+    if (current->points[static_cast<std::size_t>(i)] != kNoId || other->points[static_cast<std::size_t>(j)] != kNoId)
+      continue;
+    const std::optional<Eigen::Vector3d> X = new_point_position(*current, i, *other, j);
+    if (!X) continue;
+    MapPoint point;
+    point.position = *X;
+    point.first_keyframe = keyframe;
+    const Id id = map.add_point(std::move(point));
+    map.add_observation(id, keyframe, i);
+    map.add_observation(id, neighbour, j);
+    map.update_point_statistics(id, scales_);
+    recent_points_.push_back(id);
+    ++created;
+  }
+  return created;
+}
+
+Eigen::Vector2d LocalMapper::normalised(const KeyFrame& k, int i) const {
+  const Eigen::Vector2d& uv = k.features.undistorted[static_cast<std::size_t>(i)];
+  return {(uv.x() - model_.cx) / model_.fx, (uv.y() - model_.cy) / model_.fy};
+}
+
+double LocalMapper::level_scale(const KeyFrame& k, int i) const {
+  return scales_[static_cast<std::size_t>(k.features.keypoints[static_cast<std::size_t>(i)].octave)];
+}
+
+bool LocalMapper::reprojects(const KeyFrame& k, int i, const Eigen::Vector3d& X) const {
+  const Eigen::Vector3d p = k.T_cw * X;
+  if (p.z() <= 0) return false;
+  const double sigma = level_scale(k, i);
+  const Eigen::Vector2d error = camera_.project_undistorted(p) - k.features.undistorted[static_cast<std::size_t>(i)];
+  return error.squaredNorm() <= kChi2Mono95 * sigma * sigma;
+}
+
+std::optional<Eigen::Vector3d> LocalMapper::new_point_position(const KeyFrame& a, int i, const KeyFrame& b,
+                                                               int j) const {
+  std::optional<Eigen::Vector3d> X = sp::triangulate(a.T_cw, b.T_cw, normalised(a, i), normalised(b, j));
+  if (!X) return std::nullopt;
+  if (parallax_cosine(a.T_cw, b.T_cw, *X) > options_.max_parallax_cosine) return std::nullopt;
+  if (!reprojects(a, i, *X) || !reprojects(b, j, *X)) return std::nullopt;
+  // Scale consistency: the distances to the two centres agree with the two keypoints' levels.
+  const double scale_factor = scale_step(scales_);
+  const double level_ratio = level_scale(a, i) / level_scale(b, j);
+  const double distance_ratio = (*X - b.centre()).norm() / (*X - a.centre()).norm();
+  if (distance_ratio * kScaleConsistency * scale_factor < level_ratio ||
+      distance_ratio > level_ratio * kScaleConsistency * scale_factor) {
+    return std::nullopt;
+  }
+  return X;
+}
+
 std::size_t LocalMapper::fuse(Id keyframe, Map& map) {
-  ProjectionSearchOptions search;
-  search.radius = kFuseRadiusPx;
-  search.max_distance = kStrictDistance;
-  // Projects `points` into keyframe `target` and fuses what lands on its keypoints.
-  auto fuse_into = [&](Id target, const std::vector<Id>& points) {
-    const KeyFrame* k = map.keyframe(target);
-    if (!k) return std::size_t{0};
-    std::vector<ProjectedPoint> projected;
-    std::vector<Id> ids;
-    const Eigen::Vector3d centre = k->centre();
-    for (Id id : points) {
-      const MapPoint* p = map.point(id);
-      if (!p || p->observations.count(target)) continue;
-      if (const auto point = project_map_point(*p, k->T_cw, centre, camera_, scales_)) {
-        projected.push_back(*point);
-        ids.push_back(id);
-      }
-    }
-    if (projected.empty()) return std::size_t{0};
-    const KeypointGrid grid = keypoint_grid(k->features, cv::Size(camera_.width(), camera_.height()));
-    std::size_t fused = 0;
-    for (const Match& m : search_by_projection(projected, k->features, grid, scales_, search)) {
-      const Id incoming = ids[static_cast<std::size_t>(m.query)];
-      KeyFrame* target_kf = map.keyframe(target);
-      MapPoint* p = map.point(incoming);
-      if (!target_kf || !p || p->observations.count(target)) continue;
-      const Id present = target_kf->points[static_cast<std::size_t>(m.train)];
-      if (present == kNoId || !map.point(present)) {
-        map.add_observation(incoming, target, m.train);
-      } else if (present != incoming) {
-        const bool keep_present = map.point(present)->observations.size() >= p->observations.size();
-        map.replace_point(keep_present ? incoming : present, keep_present ? present : incoming);
-      }
-      ++fused;
-    }
-    return fused;
-  };
   std::size_t fused = 0;
   const std::vector<Id> neighbours =
       map.best_covisible(keyframe, static_cast<std::size_t>(options_.triangulation_neighbours));
@@ -186,7 +169,7 @@ std::size_t LocalMapper::fuse(Id keyframe, Map& map) {
     for (Id id : k->points) {
       if (id != kNoId) own.push_back(id);
     }
-    fused += fuse_into(neighbour, own);
+    fused += fuse_into(neighbour, own, map);
   }
   std::set<Id> theirs;
   for (Id neighbour : neighbours) {
@@ -196,7 +179,44 @@ std::size_t LocalMapper::fuse(Id keyframe, Map& map) {
       }
     }
   }
-  fused += fuse_into(keyframe, {theirs.begin(), theirs.end()});
+  fused += fuse_into(keyframe, {theirs.begin(), theirs.end()}, map);
+  return fused;
+}
+
+std::size_t LocalMapper::fuse_into(Id target, const std::vector<Id>& points, Map& map) {
+  const KeyFrame* k = map.keyframe(target);
+  if (!k) return 0;
+  std::vector<ProjectedPoint> projected;
+  std::vector<Id> ids;
+  const Eigen::Vector3d centre = k->centre();
+  for (Id id : points) {
+    const MapPoint* p = map.point(id);
+    if (!p || p->observations.count(target)) continue;
+    if (const auto point = project_map_point(*p, k->T_cw, centre, camera_, scales_)) {
+      projected.push_back(*point);
+      ids.push_back(id);
+    }
+  }
+  if (projected.empty()) return 0;
+  ProjectionSearchOptions search;
+  search.radius = kFuseRadiusPx;
+  search.max_distance = kStrictDistance;
+  const KeypointGrid grid = keypoint_grid(k->features, cv::Size(camera_.width(), camera_.height()));
+  std::size_t fused = 0;
+  for (const Match& m : search_by_projection(projected, k->features, grid, scales_, search)) {
+    const Id incoming = ids[static_cast<std::size_t>(m.query)];
+    KeyFrame* target_kf = map.keyframe(target);
+    MapPoint* p = map.point(incoming);
+    if (!target_kf || !p || p->observations.count(target)) continue;
+    const Id present = target_kf->points[static_cast<std::size_t>(m.train)];
+    if (present == kNoId || !map.point(present)) {
+      map.add_observation(incoming, target, m.train);
+    } else if (present != incoming) {
+      const bool keep_present = map.point(present)->observations.size() >= p->observations.size();
+      map.replace_point(keep_present ? incoming : present, keep_present ? present : incoming);
+    }
+    ++fused;
+  }
   return fused;
 }
 

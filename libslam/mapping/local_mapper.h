@@ -19,6 +19,7 @@
 // The optimisation runs on a copy taken under a shared lock; results are written back under a
 // short exclusive lock, so tracking is blocked only for copies and write-backs.
 #include <atomic>
+#include <optional>
 #include <vector>
 
 #include "camera/pinhole.h"
@@ -55,7 +56,16 @@ class LocalMapper {
  private:
   std::size_t cull_points(Id keyframe, Map& map);
   std::size_t triangulate(Id keyframe, Map& map);
+  // New points from matches between the keyframe's and one neighbour's unmatched features.
+  std::size_t triangulate_with(Id keyframe, Id neighbour, Map& map);
+  // Where a match between keypoint i of a and j of b puts a new point, if it passes every check.
+  std::optional<Eigen::Vector3d> new_point_position(const KeyFrame& a, int i, const KeyFrame& b, int j) const;
+  Eigen::Vector2d normalised(const KeyFrame& k, int i) const;  // keypoint i on the z = 1 plane
+  double level_scale(const KeyFrame& k, int i) const;          // scale of keypoint i's pyramid level
+  bool reprojects(const KeyFrame& k, int i, const Eigen::Vector3d& X) const;
   std::size_t fuse(Id keyframe, Map& map);
+  // Projects `points` into keyframe `target` and fuses what lands on its keypoints.
+  std::size_t fuse_into(Id target, const std::vector<Id>& points, Map& map);
   std::size_t local_ba(Id keyframe, Map& map, const std::atomic<bool>* stop, MappingStats& stats);
   std::size_t cull_keyframes(Id keyframe, Map& map);
 
