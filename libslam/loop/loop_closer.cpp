@@ -110,28 +110,11 @@ void LoopCloser::fuse_match(Id keyframe, std::size_t keypoint, Id loop_point, Ma
 }
 
 std::size_t LoopCloser::fuse_into(Id keyframe, const std::vector<Id>& points, Map& map, LoopCorrection& out) const {
-  const KeyFrame* k = map.keyframe(keyframe);
-  if (!k) return 0;
-  std::vector<ProjectedPoint> projected;
-  std::vector<Id> ids;
-  const Eigen::Vector3d centre = k->centre();
-  for (Id id : points) {
-    const MapPoint* p = map.point(id);
-    if (!p || p->observations.count(keyframe)) continue;
-    if (const auto point = project_map_point(*p, k->T_cw, centre, camera_, scales_)) {
-      projected.push_back(*point);
-      ids.push_back(id);
-    }
+  const UnobservedMatches found = match_unobserved_points(map, keyframe, points, camera_, scales_, kFuseRadiusPx);
+  for (const Match& m : found.matches) {
+    fuse_match(keyframe, static_cast<std::size_t>(m.train), found.ids[static_cast<std::size_t>(m.query)], map, out);
   }
-  if (projected.empty()) return 0;
-  ProjectionSearchOptions search;
-  search.radius = kFuseRadiusPx;
-  search.max_distance = kStrictDistance;
-  const KeypointGrid grid = keypoint_grid(k->features, cv::Size(camera_.width(), camera_.height()));
-  const std::vector<Match> matches = search_by_projection(projected, k->features, grid, scales_, search);
-  for (const Match& m : matches)
-    fuse_match(keyframe, static_cast<std::size_t>(m.train), ids[static_cast<std::size_t>(m.query)], map, out);
-  return matches.size();
+  return found.matches.size();
 }
 
 namespace {

@@ -24,4 +24,29 @@ std::optional<ProjectedPoint> project_map_point(const MapPoint& p, const SE3& T_
   return ProjectedPoint{uv, level, p.descriptor.ptr(0)};
 }
 
+UnobservedMatches match_unobserved_points(const Map& map, Id target, const std::vector<Id>& points,
+                                          const PinholeCamera& camera, const std::vector<double>& scales,
+                                          double radius_px) {
+  UnobservedMatches out;
+  const KeyFrame* k = map.keyframe(target);
+  if (!k) return out;
+  std::vector<ProjectedPoint> projected;
+  const Eigen::Vector3d centre = k->centre();
+  for (Id id : points) {
+    const MapPoint* p = map.point(id);
+    if (!p || p->observations.count(target)) continue;
+    if (const auto point = project_map_point(*p, k->T_cw, centre, camera, scales)) {
+      projected.push_back(*point);
+      out.ids.push_back(id);
+    }
+  }
+  if (projected.empty()) return out;
+  ProjectionSearchOptions search;
+  search.radius = radius_px;
+  search.max_distance = kStrictDistance;
+  const KeypointGrid grid = keypoint_grid(k->features, cv::Size(camera.width(), camera.height()));
+  out.matches = search_by_projection(projected, k->features, grid, scales, search);
+  return out;
+}
+
 }  // namespace sp

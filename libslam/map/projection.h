@@ -25,4 +25,16 @@ std::optional<ProjectedPoint> project_map_point(const MapPoint& p, const SE3& T_
                                                 const PinholeCamera& camera, const std::vector<double>& scales,
                                                 const ProjectionFilter& filter = {});
 
+// Fusion's search (local mapping, loop closing): the points of `points` that keyframe `target`
+// does not observe yet, projected into it, matched to its keypoints within `radius_px` (x the
+// level scale) at the strict descriptor distance. A match's query indexes `ids`, its train is the
+// keypoint. Empty when the keyframe is gone or nothing lands in its image.
+struct UnobservedMatches {
+  std::vector<Id> ids;
+  std::vector<Match> matches;
+};
+UnobservedMatches match_unobserved_points(const Map& map, Id target, const std::vector<Id>& points,
+                                          const PinholeCamera& camera, const std::vector<double>& scales,
+                                          double radius_px);
+
 }  // namespace sp

@@ -184,27 +184,10 @@ std::size_t LocalMapper::fuse(Id keyframe, Map& map) {
 }
 
 std::size_t LocalMapper::fuse_into(Id target, const std::vector<Id>& points, Map& map) {
-  const KeyFrame* k = map.keyframe(target);
-  if (!k) return 0;
-  std::vector<ProjectedPoint> projected;
-  std::vector<Id> ids;
-  const Eigen::Vector3d centre = k->centre();
-  for (Id id : points) {
-    const MapPoint* p = map.point(id);
-    if (!p || p->observations.count(target)) continue;
-    if (const auto point = project_map_point(*p, k->T_cw, centre, camera_, scales_)) {
-      projected.push_back(*point);
-      ids.push_back(id);
-    }
-  }
-  if (projected.empty()) return 0;
-  ProjectionSearchOptions search;
-  search.radius = kFuseRadiusPx;
-  search.max_distance = kStrictDistance;
-  const KeypointGrid grid = keypoint_grid(k->features, cv::Size(camera_.width(), camera_.height()));
+  const UnobservedMatches found = match_unobserved_points(map, target, points, camera_, scales_, kFuseRadiusPx);
   std::size_t fused = 0;
-  for (const Match& m : search_by_projection(projected, k->features, grid, scales_, search)) {
-    const Id incoming = ids[static_cast<std::size_t>(m.query)];
+  for (const Match& m : found.matches) {
+    const Id incoming = found.ids[static_cast<std::size_t>(m.query)];
     KeyFrame* target_kf = map.keyframe(target);
     MapPoint* p = map.point(incoming);
     if (!target_kf || !p || p->observations.count(target)) continue;
