@@ -250,3 +250,20 @@ def test_timing_prints_percentiles_per_window_and_names_bad_input(tmp_path, caps
         timing.timing_table([tmp_path], None, None)
     with pytest.raises(StillpointError, match="--windows must be >= 1"):
         timing.timing_table([run], 0, None)
+
+
+def test_damaged_json_beside_a_run_is_named_not_a_traceback(tmp_path):
+    from stillpoint.core.compare import load_run
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "metrics.json").write_text(
+        json.dumps({"format": "stillpoint-metrics", "sequence": "s", "label": "l", "metrics": {}})
+    )
+    assert load_run(run).run is None  # no run.json beside it: fine
+    (run / "run.json").write_text("{cut")
+    with pytest.raises(StillpointError, match=r"run\.json: not valid JSON \(run\.json\)"):
+        load_run(run)
+    (run / "metrics.json").write_text("[1, 2")
+    with pytest.raises(StillpointError, match=r"metrics\.json: not valid JSON \(metrics file\)"):
+        load_run(run)

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from stillpoint.core.retrieval import read_camera, score_retrieval
 from stillpoint.errors import StillpointError
+from stillpoint.io.json_files import load_json
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -37,12 +38,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 def score(
     report_path: Path, config: Path | None = None, min_overlap: float = 0.5, as_json: bool = False
 ) -> int:
-    if not report_path.is_file():
-        raise StillpointError(f"{report_path}: no such retrieval report")
-    try:
-        report = json.loads(report_path.read_text())
-    except json.JSONDecodeError as error:
-        raise StillpointError(f"{report_path}: not JSON ({error})") from None
+    report = load_json(report_path, "retrieval report")
     if report.get("format") != "stillpoint-retrieval":
         raise StillpointError(f"{report_path}: not a retrieval report (stillpoint-vocab retrieval --out)")
     if not 0.0 < min_overlap <= 1.0:

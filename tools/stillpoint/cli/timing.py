@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -12,6 +11,7 @@ import numpy as np
 from stillpoint.core.compare import stage_times
 from stillpoint.core.tables import format_table
 from stillpoint.errors import StillpointError
+from stillpoint.io.json_files import load_json
 from stillpoint.runner.bench import TIMING_PERCENTILES as PERCENTILES
 
 
@@ -35,10 +35,7 @@ def _run(folder: Path) -> dict:
     path = folder / "run.json" if folder.is_dir() else folder
     if not path.is_file():
         raise StillpointError(f"{folder}: no run.json (a stillpoint-slam --out folder is expected)")
-    try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as error:
-        raise StillpointError(f"{path}: not JSON ({error})") from None
+    return load_json(path, "run.json")
 
 
 def timing_table(runs: list[Path], window: int | None, stages: list[str] | None) -> list[list]:

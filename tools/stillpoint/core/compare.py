@@ -8,7 +8,6 @@ Both conventions are reported and labelled, because papers use both:
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -16,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from stillpoint.errors import StillpointError
+from stillpoint.io.json_files import load_json
 
 #: (metric, statistic) rows of a comparison table, in the order shown.
 DEFAULT_ROWS = (
@@ -49,16 +49,13 @@ def load_run(path: Path) -> RunRecord:
     metrics_file = path / "metrics.json" if path.is_dir() else path
     if not metrics_file.is_file():
         raise StillpointError(f"{path}: no metrics.json (run `stillpoint eval ... --out {path}` first)")
-    try:
-        record = json.loads(metrics_file.read_text())
-    except json.JSONDecodeError as error:
-        raise StillpointError(f"{metrics_file}: not valid JSON ({error})") from None
+    record = load_json(metrics_file, "metrics file")
     if record.get("format") != "stillpoint-metrics":
         raise StillpointError(
             f"{metrics_file}: not a stillpoint metrics file (format '{record.get('format')}')"
         )
     run_file = metrics_file.parent / "run.json"
-    run = json.loads(run_file.read_text()) if run_file.is_file() else None
+    run = load_json(run_file, "run.json") if run_file.is_file() else None
     coverage = (record.get("coverage") or {}).get("fraction")
     return RunRecord(
         metrics_file.parent, record["sequence"], record["label"], record["metrics"], coverage, run
