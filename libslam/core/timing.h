@@ -5,6 +5,7 @@
 #include <sys/resource.h>
 #include <time.h>
 
+#include <algorithm>
 #include <mutex>
 #include <string>
 #include <utility>
@@ -21,13 +22,20 @@ inline double thread_cpu_ms() {
   return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
 }
 
-// Waiting for and holding one kind of lock, summed over a frame or a keyframe.
+// Waiting for and holding one kind of lock, summed over a frame or a keyframe, and the longest
+// single hold (what the other thread may have to wait for at once).
 struct LockTimes {
   double wait_ms = 0.0;
   double hold_ms = 0.0;
+  double longest_hold_ms = 0.0;
+  void add_hold(double ms) {
+    hold_ms += ms;
+    longest_hold_ms = std::max(longest_hold_ms, ms);
+  }
   LockTimes& operator+=(const LockTimes& other) {
     wait_ms += other.wait_ms;
     hold_ms += other.hold_ms;
+    longest_hold_ms = std::max(longest_hold_ms, other.longest_hold_ms);
     return *this;
   }
 };
@@ -39,7 +47,7 @@ class TimedLock {
  public:
   template <class Mutex>
   TimedLock(Mutex& mutex, LockTimes& times) : times_(times), lock_(acquire(mutex, times)) {}
-  ~TimedLock() { times_.hold_ms += held_.milliseconds(); }
+  ~TimedLock() { times_.add_hold(held_.milliseconds()); }
   TimedLock(const TimedLock&) = delete;
   TimedLock& operator=(const TimedLock&) = delete;
 

@@ -19,7 +19,9 @@ using nlohmann::ordered_json;
 // A timestamp as a JSON number with the dataset's digits (9 decimals from integer nanoseconds).
 ordered_json stamp_number(Timestamp t) { return ordered_json::parse(format_seconds(t)); }
 
-ordered_json lock_json(const LockTimes& times) { return {{"wait_ms", times.wait_ms}, {"hold_ms", times.hold_ms}}; }
+ordered_json lock_json(const LockTimes& times) {
+  return {{"wait_ms", times.wait_ms}, {"hold_ms", times.hold_ms}, {"longest_hold_ms", times.longest_hold_ms}};
+}
 
 ordered_json frame_json(const FrameRecord& r) {
   return {{"index", r.index},

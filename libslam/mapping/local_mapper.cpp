@@ -4,6 +4,7 @@
 #include <cmath>
 #include <mutex>
 #include <set>
+#include <shared_mutex>
 
 #include "core/error.h"
 #include "core/stopwatch.h"
@@ -28,11 +29,17 @@ LocalMapper::LocalMapper(const MappingOptions& options, const ProjectionModel& m
   if (scales_.empty()) throw Error("local mapping needs the pyramid scales");
 }
 
+namespace {
+using SharedLock = TimedLock<std::shared_lock<std::shared_mutex>>;
+using ExclusiveLock = TimedLock<std::unique_lock<std::shared_mutex>>;
+}  // namespace
+
 MappingStats LocalMapper::process(Id keyframe, Map& map, const std::atomic<bool>* stop) {
   MappingStats stats;
   const double cpu_start = thread_cpu_ms();
+  std::vector<Id> neighbours;
   {
-    const TimedLock<std::unique_lock<std::shared_mutex>> lock(map.mutex(), stats.exclusive);
+    const ExclusiveLock lock(map.mutex(), stats.exclusive);
     const KeyFrame* k = map.keyframe(keyframe);
     if (!k) return stats;
     for (Id id : k->points) {
@@ -40,15 +47,19 @@ MappingStats LocalMapper::process(Id keyframe, Map& map, const std::atomic<bool>
       if (p && p->first_keyframe == keyframe) recent_points_.push_back(id);
     }
     stats.culled_points = cull_points(keyframe, map);
-    stats.new_points = triangulate(keyframe, map);
-    stats.fused = fuse(keyframe, map);
-    map.update_connections(keyframe);
+    neighbours = map.best_covisible(keyframe, static_cast<std::size_t>(options_.triangulation_neighbours));
+  }
+  for (Id neighbour : neighbours) stats.new_points += triangulate_with(keyframe, neighbour, map, stats);
+  stats.fused = fuse(keyframe, neighbours, map, stats);
+  {
+    const ExclusiveLock lock(map.mutex(), stats.exclusive);
+    if (map.keyframe(keyframe)) map.update_connections(keyframe);
   }
   const Stopwatch ba_time;
   stats.ba_outliers = local_ba(keyframe, map, stop, stats);
   stats.ba_ms = ba_time.milliseconds();
   {
-    const TimedLock<std::unique_lock<std::shared_mutex>> lock(map.mutex(), stats.exclusive);
+    const ExclusiveLock lock(map.mutex(), stats.exclusive);
     stats.culled_keyframes = cull_keyframes(keyframe, map);
   }
   stats.cpu_ms = thread_cpu_ms() - cpu_start;
@@ -87,36 +98,55 @@ std::vector<int> unmatched_rows(const KeyFrame& k) {
 
 }  // namespace
 
-std::size_t LocalMapper::triangulate(Id keyframe, Map& map) {
-  std::size_t created = 0;
-  for (Id neighbour : map.best_covisible(keyframe, static_cast<std::size_t>(options_.triangulation_neighbours))) {
-    created += triangulate_with(keyframe, neighbour, map);
+std::vector<LocalMapper::NewPoint> LocalMapper::find_new_points(const KeyFrame& current, const KeyFrame& other) const {
+  const std::vector<int> rows_a = unmatched_rows(current), rows_b = unmatched_rows(other);
+  if (rows_a.empty() || rows_b.empty()) return {};
+  const cv::Mat a = descriptor_rows(current.features.descriptors, rows_a);
+  const cv::Mat b = descriptor_rows(other.features.descriptors, rows_b);
+  std::vector<NewPoint> found;
+  std::set<int> taken_a, taken_b;  // a keypoint gains one new point: the first match that passes
+  for (const Match& m : match_ratio(a, b, options_.triangulation_ratio, kStrictDistance)) {
+    const int i = rows_a[static_cast<std::size_t>(m.query)], j = rows_b[static_cast<std::size_t>(m.train)];
+    if (taken_a.count(i) || taken_b.count(j)) continue;
+    const std::optional<Eigen::Vector3d> X = new_point_position(current, i, other, j);
+    if (!X) continue;
+    found.push_back({i, j, *X});
+    taken_a.insert(i);
+    taken_b.insert(j);
   }
-  return created;
+  return found;
 }
 
-std::size_t LocalMapper::triangulate_with(Id keyframe, Id neighbour, Map& map) {
-  // Adding points never moves keyframes (std::map nodes are stable), so these pointers stay valid.
+std::size_t LocalMapper::triangulate_with(Id keyframe, Id neighbour, Map& map, MappingStats& stats) {
+  std::vector<NewPoint> found;
+  std::uint64_t corrections = 0;
+  {
+    const SharedLock lock(map.mutex(), stats.shared);
+    const KeyFrame* current = map.keyframe(keyframe);
+    const KeyFrame* other = map.keyframe(neighbour);
+    if (!current || !other) return 0;
+    found = find_new_points(*current, *other);
+    corrections = map.corrections();
+  }
+  if (found.empty()) return 0;
+  const ExclusiveLock lock(map.mutex(), stats.exclusive);
+  // A loop correction moved the map meanwhile: the positions belong to the old frame.
+  if (map.corrections() != corrections) return 0;
   const KeyFrame* current = map.keyframe(keyframe);
   const KeyFrame* other = map.keyframe(neighbour);
   if (!current || !other) return 0;
-  const std::vector<int> rows_a = unmatched_rows(*current), rows_b = unmatched_rows(*other);
-  if (rows_a.empty() || rows_b.empty()) return 0;
-  const cv::Mat a = descriptor_rows(current->features.descriptors, rows_a);
-  const cv::Mat b = descriptor_rows(other->features.descriptors, rows_b);
   std::size_t created = 0;
-  for (const Match& m : match_ratio(a, b, options_.triangulation_ratio, kStrictDistance)) {
-    const int i = rows_a[static_cast<std::size_t>(m.query)], j = rows_b[static_cast<std::size_t>(m.train)];
-    if (current->points[static_cast<std::size_t>(i)] != kNoId || other->points[static_cast<std::size_t>(j)] != kNoId)
+  for (const NewPoint& candidate : found) {
+    const auto i = static_cast<std::size_t>(candidate.row), j = static_cast<std::size_t>(candidate.neighbour_row);
+    // Tracking or a late segmentation may have changed the keypoints since the search.
+    if (current->points[i] != kNoId || other->points[j] != kNoId || current->is_dynamic(i) || other->is_dynamic(j))
       continue;
-    const std::optional<Eigen::Vector3d> X = new_point_position(*current, i, *other, j);
-    if (!X) continue;
     MapPoint point;
-    point.position = *X;
+    point.position = candidate.position;
     point.first_keyframe = keyframe;
     const Id id = map.add_point(std::move(point));
-    map.add_observation(id, keyframe, i);
-    map.add_observation(id, neighbour, j);
+    map.add_observation(id, keyframe, candidate.row);
+    map.add_observation(id, neighbour, candidate.neighbour_row);
     map.update_point_statistics(id, scales_);
     recent_points_.push_back(id);
     ++created;
@@ -158,33 +188,43 @@ std::optional<Eigen::Vector3d> LocalMapper::new_point_position(const KeyFrame& a
   return X;
 }
 
-std::size_t LocalMapper::fuse(Id keyframe, Map& map) {
+std::size_t LocalMapper::fuse(Id keyframe, const std::vector<Id>& neighbours, Map& map, MappingStats& stats) {
   std::size_t fused = 0;
-  const std::vector<Id> neighbours =
-      map.best_covisible(keyframe, static_cast<std::size_t>(options_.triangulation_neighbours));
   for (Id neighbour : neighbours) {
-    const KeyFrame* k = map.keyframe(keyframe);
-    if (!k) break;
     std::vector<Id> own;
-    for (Id id : k->points) {
-      if (id != kNoId) own.push_back(id);
+    {
+      const SharedLock lock(map.mutex(), stats.shared);
+      const KeyFrame* k = map.keyframe(keyframe);
+      if (!k) return fused;
+      for (Id id : k->points) {
+        if (id != kNoId) own.push_back(id);
+      }
     }
-    fused += fuse_into(neighbour, own, map);
+    fused += fuse_into(neighbour, own, map, stats);
   }
   std::set<Id> theirs;
-  for (Id neighbour : neighbours) {
-    if (const KeyFrame* n = map.keyframe(neighbour)) {
-      for (Id id : n->points) {
-        if (id != kNoId) theirs.insert(id);
+  {
+    const SharedLock lock(map.mutex(), stats.shared);
+    for (Id neighbour : neighbours) {
+      if (const KeyFrame* n = map.keyframe(neighbour)) {
+        for (Id id : n->points) {
+          if (id != kNoId) theirs.insert(id);
+        }
       }
     }
   }
-  fused += fuse_into(keyframe, {theirs.begin(), theirs.end()}, map);
+  fused += fuse_into(keyframe, {theirs.begin(), theirs.end()}, map, stats);
   return fused;
 }
 
-std::size_t LocalMapper::fuse_into(Id target, const std::vector<Id>& points, Map& map) {
-  const UnobservedMatches found = match_unobserved_points(map, target, points, camera_, scales_, kFuseRadiusPx);
+std::size_t LocalMapper::fuse_into(Id target, const std::vector<Id>& points, Map& map, MappingStats& stats) {
+  UnobservedMatches found;
+  {
+    const SharedLock lock(map.mutex(), stats.shared);
+    found = match_unobserved_points(map, target, points, camera_, scales_, kFuseRadiusPx);
+  }
+  if (found.matches.empty()) return 0;
+  const ExclusiveLock lock(map.mutex(), stats.exclusive);
   std::size_t fused = 0;
   for (const Match& m : found.matches) {
     const Id incoming = found.ids[static_cast<std::size_t>(m.query)];
@@ -244,7 +284,7 @@ std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>
   BaProblem problem;
   std::uint64_t corrections = 0;
   {
-    const TimedLock<std::shared_lock<std::shared_mutex>> lock(map.mutex(), stats.shared);
+    const SharedLock lock(map.mutex(), stats.shared);
     if (!map.keyframe(keyframe)) return 0;
     std::vector<Id> window{keyframe};
     for (Id other : map.best_covisible(keyframe, static_cast<std::size_t>(options_.ba_window - 1)))
@@ -254,7 +294,7 @@ std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>
   }
   if (problem.observations.empty()) return 0;
   const BaResult result = bundle_adjust(problem.poses, problem.points, problem.observations, model_, BaOptions{}, stop);
-  const TimedLock<std::unique_lock<std::shared_mutex>> lock(map.mutex(), stats.exclusive);
+  const ExclusiveLock lock(map.mutex(), stats.exclusive);
   // A loop correction or global BA moved the map meanwhile: this result belongs to the old frame.
   if (map.corrections() != corrections) return 0;
   return write_back_local_ba(problem, result, map, scales_);

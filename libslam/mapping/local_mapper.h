@@ -16,8 +16,13 @@
 //      redundancy is judged point by point, and a keyframe whose earlier points are seen by the
 //      keyframes before it and whose later points by the keyframes after it is redundant by that
 //      test while being the one thing joining the two. ORB-SLAM's culling has no such guard.
-// The optimisation runs on a copy taken under a shared lock; results are written back under a
-// short exclusive lock, so tracking is blocked only for copies and write-backs.
+// Locking: every search (triangulation's matching and checks with one neighbour, fusion's
+// projection into one keyframe, the BA window) runs under the map's shared lock, which tracking
+// can hold at the same time; its result is applied under a short exclusive lock, re-checked
+// against what changed in between (a keypoint that gained a point or was marked dynamic; a loop
+// correction, after which positions of the old frame are dropped). So tracking waits at most for
+// one neighbour's additions, not for a keyframe's whole culling, triangulation and fusion.
+// Without another thread in between (sequential mode) the results are those of one long section.
 #include <atomic>
 #include <optional>
 #include <vector>
@@ -37,8 +42,8 @@ struct MappingStats {
   std::size_t ba_outliers = 0;
   std::size_t culled_keyframes = 0;
   double ba_ms = 0.0;   // time in local bundle adjustment
-  LockTimes shared;     // the map's shared lock (collecting the BA window)
-  LockTimes exclusive;  // the map's exclusive lock (culling, triangulation, fusion, BA write-back)
+  LockTimes shared;     // the map's shared lock (the searches, collecting the BA window)
+  LockTimes exclusive;  // the map's exclusive lock (applying searches, culling, BA write-back)
   double cpu_ms = 0.0;  // CPU time of the mapping thread for this keyframe
 };
 
@@ -54,18 +59,25 @@ class LocalMapper {
   const std::map<Id, std::pair<Id, SE3>>& retired() const { return retired_; }
 
  private:
+  // A point triangulated from keypoint `row` of the keyframe and `neighbour_row` of a neighbour.
+  struct NewPoint {
+    int row = 0, neighbour_row = 0;
+    Eigen::Vector3d position;
+  };
   std::size_t cull_points(Id keyframe, Map& map);
-  std::size_t triangulate(Id keyframe, Map& map);
-  // New points from matches between the keyframe's and one neighbour's unmatched features.
-  std::size_t triangulate_with(Id keyframe, Id neighbour, Map& map);
+  // New points from matches between the keyframe's and one neighbour's unmatched features: found
+  // under the shared lock (find_new_points), added under the exclusive one.
+  std::size_t triangulate_with(Id keyframe, Id neighbour, Map& map, MappingStats& stats);
+  std::vector<NewPoint> find_new_points(const KeyFrame& current, const KeyFrame& other) const;
   // Where a match between keypoint i of a and j of b puts a new point, if it passes every check.
   std::optional<Eigen::Vector3d> new_point_position(const KeyFrame& a, int i, const KeyFrame& b, int j) const;
   Eigen::Vector2d normalised(const KeyFrame& k, int i) const;  // keypoint i on the z = 1 plane
   double level_scale(const KeyFrame& k, int i) const;          // scale of keypoint i's pyramid level
   bool reprojects(const KeyFrame& k, int i, const Eigen::Vector3d& X) const;
-  std::size_t fuse(Id keyframe, Map& map);
-  // Projects `points` into keyframe `target` and fuses what lands on its keypoints.
-  std::size_t fuse_into(Id target, const std::vector<Id>& points, Map& map);
+  std::size_t fuse(Id keyframe, const std::vector<Id>& neighbours, Map& map, MappingStats& stats);
+  // Projects `points` into keyframe `target` (shared lock) and fuses what lands on its keypoints
+  // (exclusive lock).
+  std::size_t fuse_into(Id target, const std::vector<Id>& points, Map& map, MappingStats& stats);
   std::size_t local_ba(Id keyframe, Map& map, const std::atomic<bool>* stop, MappingStats& stats);
   std::size_t cull_keyframes(Id keyframe, Map& map);
 

@@ -1,6 +1,9 @@
 #include "tracking/tracker.h"
 
 #include <algorithm>
+#include <limits>
+#include <map>
+#include <set>
 #include <mutex>
 #include <optional>
 #include <shared_mutex>
@@ -89,19 +92,36 @@ std::size_t Tracker::match_reference(TrackingFrame& frame, const Map& map, std::
   return matches.size();
 }
 
-std::vector<Id> Tracker::local_points(const Map& map, const std::vector<Id>& matched, TrackTimes& times) const {
+std::set<Id> Tracker::local_keyframes(const Map& map, const std::vector<Id>& matched) const {
   std::map<Id, int> votes;
   for (Id id : matched) {
     const MapPoint* p = id == kNoId ? nullptr : map.point(id);
     if (!p) continue;
     for (const auto& observation : p->observations) ++votes[observation.first];
   }
+  // Strongest first (most matched points; ties by id, so runs repeat): every keyframe that sees a
+  // matched point comes before any neighbour, and the cap cuts the weakest.
+  std::vector<std::pair<Id, int>> voters(votes.begin(), votes.end());
+  std::stable_sort(voters.begin(), voters.end(),
+                   [](const auto& a, const auto& b) { return a.second > b.second; });
+  const std::size_t cap = options_.local_map_keyframes > 0 ? static_cast<std::size_t>(options_.local_map_keyframes)
+                                                           : std::numeric_limits<std::size_t>::max();
   std::set<Id> keyframes;
-  for (const auto& [keyframe, count] : votes) {
-    keyframes.insert(keyframe);
-    for (Id other : map.best_covisible(keyframe, static_cast<std::size_t>(options_.local_keyframes)))
-      keyframes.insert(other);
+  for (const auto& voter : voters) {
+    if (keyframes.size() >= cap) return keyframes;
+    keyframes.insert(voter.first);
   }
+  for (const auto& voter : voters) {
+    for (Id other : map.best_covisible(voter.first, static_cast<std::size_t>(options_.local_keyframes))) {
+      if (keyframes.size() >= cap) return keyframes;
+      keyframes.insert(other);
+    }
+  }
+  return keyframes;
+}
+
+std::vector<Id> Tracker::local_points(const Map& map, const std::vector<Id>& matched, TrackTimes& times) const {
+  const std::set<Id> keyframes = local_keyframes(map, matched);
   std::vector<Id> points = map.points_seen_by(keyframes);
   times.local_keyframes = keyframes.size();
   times.local_points = points.size();

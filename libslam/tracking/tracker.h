@@ -10,6 +10,7 @@
 // map points for its close features with depth that have none (stereo/RGB-D give depth at once, so there is no
 // monocular initialisation).
 #include <optional>
+#include <set>
 #include <vector>
 
 #include "camera/pinhole.h"
@@ -88,6 +89,12 @@ class Tracker {
   //   Lost (RecentlyLost for tracking.lost_after_frames): relocalisation in every map; failing
   //       that, a new map starts from the frame.
   TrackResult track(TrackingFrame frame, Atlas& atlas);
+  // The local map's keyframes for a frame whose keypoints matched the points `matched`: those
+  // seeing a matched point, most matched points first (ties by id), then their best covisible ones
+  // (tracking.local_keyframes each), at most tracking.local_map_keyframes of them. ORB-SLAM caps
+  // its local map the same way (80 keyframes) but adds one neighbour per keyframe; measured here,
+  // docs/BENCHMARKS.md "Live speed".
+  std::set<Id> local_keyframes(const Map& map, const std::vector<Id>& matched) const;
   // The atlas holds loaded maps: the first frames relocalise into them before any map starts.
   // localize: localisation mode (ORB-SLAM's): frames are tracked and relocalised, the maps are
   // not changed (no keyframes, no points, no new map).

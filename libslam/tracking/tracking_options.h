@@ -17,6 +17,10 @@ struct TrackingOptions {
   int lost_after_frames = 30;           // recently lost this long (1 s at 30 Hz): start a new map
   int motion_model_after_loss = 1;      // lost frames after which the motion model still predicts
   int local_keyframes = 10;             // covisible keyframes added to the local map per matched one
+  // Keyframes in the local map at most, those seeing most matched points first (0: no cap). 20
+  // measured against 40 and none (docs/BENCHMARKS.md "Live speed"): same accuracy, half the
+  // local-map search after two laps of the 3000-frame route; short sequences rarely reach it.
+  int local_map_keyframes = 20;
   // Keyframe policy (ORB-SLAM's for stereo/RGB-D, named): a new keyframe when the frame tracks
   // fewer than `keyframe_tracked_ratio` of the reference keyframe's points, or when it tracks fewer
   // than `keyframe_close_tracked` close points while `keyframe_close_untracked` close features
@@ -41,6 +45,8 @@ struct TrackingOptions {
     v("motion_model_after_loss", motion_model_after_loss,
       Spec("lost frames after which the constant-velocity model still predicts").range(0, 100));
     v("local_keyframes", local_keyframes, Spec("covisible keyframes per matched keyframe").range(1, 100));
+    v("local_map_keyframes", local_map_keyframes,
+      Spec("keyframes in the local map at most, strongest first (0: no cap)").range(0, 100000));
     v("keyframe_tracked_ratio", keyframe_tracked_ratio,
       Spec("tracked share of the reference keyframe").range(0.0, 1.0));
     v("keyframe_close_tracked", keyframe_close_tracked, Spec("close points tracked below which").range(0, 10000));

@@ -123,8 +123,12 @@ def assert_time_accounting(run: dict) -> None:
         assert frame["cpu_ms"] > 0.0 and frame["local_map"]["points"] > 0
         assert set(frame["locks"]) == {"shared", "exclusive"}
         assert frame["locks"]["shared"]["hold_ms"] > 0.0  # every tracked frame estimates under it
+        for lock in frame["locks"].values():
+            assert 0.0 <= lock["longest_hold_ms"] <= lock["hold_ms"]
     for keyframe in run["keyframes"]:
         assert keyframe["cpu_ms"] > 0.0 and keyframe["times_ms"]["exclusive_hold"] > 0.0
+        exclusive = keyframe["locks"]["exclusive"]
+        assert 0.0 < exclusive["longest_hold_ms"] <= exclusive["hold_ms"]
     cpu = run["summary"]["cpu_seconds"]
     assert {"main", "process"} <= set(cpu) and cpu["process"] >= cpu["main"] > 0.0
     assert sum(v for k, v in cpu.items() if k != "process") <= cpu["process"] * 1.01

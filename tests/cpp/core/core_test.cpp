@@ -169,6 +169,24 @@ TEST(Timing, TimedLockCountsTheWaitForAHolderAndItsOwnHold) {
   EXPECT_LT(uncontended.wait_ms, times.wait_ms);
 }
 
+// Holds add up; the longest single hold is kept apart (what another thread may wait for at once),
+// and summing two records keeps the larger of their longest holds.
+TEST(Timing, LockTimesSumHoldsAndKeepTheLongest) {
+  LockTimes a;
+  a.add_hold(2.0);
+  a.add_hold(5.0);
+  a.add_hold(1.0);
+  EXPECT_DOUBLE_EQ(a.hold_ms, 8.0);
+  EXPECT_DOUBLE_EQ(a.longest_hold_ms, 5.0);
+  LockTimes b;
+  b.add_hold(7.0);
+  b.wait_ms = 1.5;
+  a += b;
+  EXPECT_DOUBLE_EQ(a.hold_ms, 15.0);
+  EXPECT_DOUBLE_EQ(a.longest_hold_ms, 7.0);
+  EXPECT_DOUBLE_EQ(a.wait_ms, 1.5);
+}
+
 TEST(Timing, ThreadCpuTimeGrowsWithWorkAndTheLedgerSumsPerName) {
   const double start = thread_cpu_ms();
   volatile double sink = 0.0;

@@ -2,6 +2,11 @@
 // model, the reference-keyframe fallback, the lost -> new map transitions and the keyframe rule.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <iterator>
+#include <map>
+#include <set>
+
 #include "support/synthetic_world.h"
 #include "tracking/tracker.h"
 
@@ -112,6 +117,57 @@ TEST(Tracker, MakesAKeyframeWhenTheViewMovesOnToNewPoints) {
   TrackingFrame busy = world.frame(100, camera_pose({3.0, 0, 0}, 0.0));
   busy.mapping_queue = static_cast<std::size_t>(options.keyframe_max_queued);
   EXPECT_EQ(tracker.track(busy, atlas).new_keyframe, kNoId);
+}
+
+// The local map's cap (tracking.local_map_keyframes): a camera sliding along a wide wall leaves a
+// row of keyframes; for the points of one keyframe the local map is the keyframes seeing most of
+// them, strongest first, and the cap cuts the weakest; with no cap every voter and neighbour is in.
+// Tracking with a cap stays exact.
+TEST(Tracker, CapsTheLocalMapAtTheKeyframesSeeingMostMatchedPoints) {
+  const SyntheticWorld world(3000, 12.0);
+  TrackingOptions options;
+  options.keyframe_max_frames = 2;
+  Tracker tracker = make_tracker(options);
+  Atlas atlas;
+  for (std::size_t i = 0; i < 30; ++i)
+    ASSERT_EQ(tracker.track(world.frame(i, camera_pose({0.05 * i, 0, 0}, 0.0)), atlas).state, TrackingState::Ok);
+  const Map& map = atlas.active();
+  ASSERT_GE(map.keyframes().size(), 10u);
+  const Id middle = std::next(map.keyframes().begin(), static_cast<long>(map.keyframes().size() / 2))->first;
+  const std::vector<Id>& matched = map.keyframe(middle)->points;
+  std::map<Id, int> votes;
+  for (Id id : matched) {
+    if (const MapPoint* p = id == kNoId ? nullptr : map.point(id))
+      for (const auto& observation : p->observations) ++votes[observation.first];
+  }
+  std::vector<std::pair<int, Id>> ranked;
+  for (const auto& [keyframe, count] : votes) ranked.emplace_back(-count, keyframe);
+  std::sort(ranked.begin(), ranked.end());
+  ASSERT_GT(ranked.size(), 4u);
+  ASSERT_EQ(ranked.front().second, middle);  // it sees all of its own points
+
+  const std::set<Id> uncapped = tracker.local_keyframes(map, matched);
+  for (const auto& [count, keyframe] : ranked) EXPECT_TRUE(uncapped.count(keyframe));
+  for (std::size_t cap : {1u, 3u}) {
+    TrackingOptions capped_options = options;
+    capped_options.local_map_keyframes = static_cast<int>(cap);
+    const std::set<Id> capped = make_tracker(capped_options).local_keyframes(map, matched);
+    std::set<Id> strongest;
+    for (std::size_t n = 0; n < cap; ++n) strongest.insert(ranked[n].second);
+    EXPECT_EQ(capped, strongest) << "cap " << cap;
+  }
+
+  TrackingOptions capped_options = options;
+  capped_options.local_map_keyframes = 3;
+  Tracker capped = make_tracker(capped_options);
+  Atlas capped_atlas;
+  for (std::size_t i = 0; i < 30; ++i) {
+    const SE3 truth = camera_pose({0.05 * i, 0, 0}, 0.0);
+    const TrackResult result = capped.track(world.frame(i, truth), capped_atlas);
+    ASSERT_EQ(result.state, TrackingState::Ok) << "frame " << i;
+    EXPECT_LE(result.times.local_keyframes, 3u);
+    EXPECT_LT(translation_error(result.T_cw, truth), kPositionTolerance) << "frame " << i;
+  }
 }
 
 }  // namespace
