@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <limits>
 #include <map>
-#include <set>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <shared_mutex>
 
 #include "core/error.h"
@@ -102,8 +102,7 @@ std::set<Id> Tracker::local_keyframes(const Map& map, const std::vector<Id>& mat
   // Strongest first (most matched points; ties by id, so runs repeat): every keyframe that sees a
   // matched point comes before any neighbour, and the cap cuts the weakest.
   std::vector<std::pair<Id, int>> voters(votes.begin(), votes.end());
-  std::stable_sort(voters.begin(), voters.end(),
-                   [](const auto& a, const auto& b) { return a.second > b.second; });
+  std::stable_sort(voters.begin(), voters.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
   const std::size_t cap = options_.local_map_keyframes > 0 ? static_cast<std::size_t>(options_.local_map_keyframes)
                                                            : std::numeric_limits<std::size_t>::max();
   std::set<Id> keyframes;
