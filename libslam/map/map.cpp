@@ -230,11 +230,13 @@ void Map::update_point_statistics(Id point_id, const std::vector<double>& scales
   if (!p || p->observations.empty()) return;
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();
   std::vector<const unsigned char*> descriptors;
+  std::vector<std::pair<Id, int>> views;
   for (const auto& [keyframe_id, keypoint] : p->observations) {
     const KeyFrame* k = keyframe(keyframe_id);
     if (!k) continue;
     normal += (p->position - k->centre()).normalized();
     descriptors.push_back(k->features.descriptors.ptr(keypoint));
+    views.emplace_back(keyframe_id, keypoint);
   }
   if (normal.norm() > 0) p->normal = normal.normalized();
   const KeyFrame* reference = keyframe(p->observations.begin()->first);
@@ -246,11 +248,20 @@ void Map::update_point_statistics(Id point_id, const std::vector<double>& scales
     p->max_distance = distance * scales[static_cast<std::size_t>(level)];
     p->min_distance = p->max_distance / scales.back();
   }
+  // The descriptor depends on the views alone (keyframe descriptors never change): after a move
+  // (bundle adjustment) with the same views it is still the one computed for them.
+  if (descriptors.empty() || (views == p->descriptor_views && !p->descriptor.empty())) return;
+  p->descriptor = central_descriptor(descriptors);
+  p->descriptor_views = std::move(views);
+}
+
+cv::Mat Map::central_descriptor(const std::vector<const unsigned char*>& descriptors) {
   // The descriptor with the least median distance to the others.
   std::size_t best = 0;
   int best_median = INT32_MAX;
+  std::vector<int> distances;
   for (std::size_t i = 0; i < descriptors.size(); ++i) {
-    std::vector<int> distances;
+    distances.clear();
     for (std::size_t j = 0; j < descriptors.size(); ++j) {
       if (i != j) distances.push_back(descriptor_distance(descriptors[i], descriptors[j]));
     }
@@ -261,8 +272,7 @@ void Map::update_point_statistics(Id point_id, const std::vector<double>& scales
       best = i;
     }
   }
-  p->descriptor =
-      cv::Mat(1, OrbExtractor::kDescriptorBytes, CV_8UC1, const_cast<unsigned char*>(descriptors[best])).clone();
+  return cv::Mat(1, OrbExtractor::kDescriptorBytes, CV_8UC1, const_cast<unsigned char*>(descriptors[best])).clone();
 }
 
 std::vector<Id> Map::best_covisible(Id id, std::size_t count) const {

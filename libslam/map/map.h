@@ -38,6 +38,7 @@ struct MapPoint {
   int reference_level = 0;                             // level in the keyframe that created it
   double reference_distance = 1.0;                     // its distance from that keyframe
   std::map<Id, int> observations;                      // keyframe id -> keypoint index
+  std::vector<std::pair<Id, int>> descriptor_views;    // the views `descriptor` was chosen from
   Id first_keyframe = kNoId;
   int visible = 1;  // frames in whose view the point was
   int found = 1;    // frames in which it was matched
@@ -89,8 +90,11 @@ class Map {
   void update_connections(Id keyframe);
   // Merges `from` into `into` (same physical point seen twice).
   void replace_point(Id from, Id into);
-  // Distances, normal and descriptor from the observations.
+  // Distances and normal from the observations, and the descriptor when the views changed since
+  // it was chosen.
   void update_point_statistics(Id point, const std::vector<double>& scales);
+  // The descriptor with the least median distance to the others (ORB-SLAM's choice); not empty.
+  static cv::Mat central_descriptor(const std::vector<const unsigned char*>& descriptors);
 
   KeyFrame* keyframe(Id id);
   MapPoint* point(Id id);

@@ -58,10 +58,7 @@ MappingStats LocalMapper::process(Id keyframe, Map& map, const std::atomic<bool>
   const Stopwatch ba_time;
   stats.ba_outliers = local_ba(keyframe, map, stop, stats);
   stats.ba_ms = ba_time.milliseconds();
-  {
-    const ExclusiveLock lock(map.mutex(), stats.exclusive);
-    stats.culled_keyframes = cull_keyframes(keyframe, map);
-  }
+  stats.culled_keyframes = cull_keyframes(keyframe, map, stats);
   stats.cpu_ms = thread_cpu_ms() - cpu_start;
   return stats;
 }
@@ -300,40 +297,61 @@ std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>
   return write_back_local_ba(problem, result, map, scales_);
 }
 
-std::size_t LocalMapper::cull_keyframes(Id keyframe, Map& map) {
+std::size_t LocalMapper::cull_keyframes(Id keyframe, Map& map, MappingStats& stats) {
+  std::vector<Id> candidates;
+  Id first = kNoId;
+  {
+    const SharedLock lock(map.mutex(), stats.shared);
+    if (map.keyframes().empty()) return 0;
+    first = map.keyframes().begin()->first;
+    candidates = map.best_covisible(keyframe, static_cast<std::size_t>(options_.ba_window));
+  }
   std::size_t culled = 0;
-  const Id first = map.keyframes().begin()->first;
-  for (Id candidate : map.best_covisible(keyframe, static_cast<std::size_t>(options_.ba_window))) {
+  for (Id candidate : candidates) {
     if (candidate == first || candidate == keyframe) continue;
-    const KeyFrame* k = map.keyframe(candidate);
-    if (!k || !k->loop_edges.empty()) continue;  // a loop closure's anchor stays (essential graph)
-    std::size_t total = 0, redundant = 0;
-    for (std::size_t i = 0; i < k->points.size(); ++i) {
-      const MapPoint* p = k->points[i] == kNoId ? nullptr : map.point(k->points[i]);
-      if (!p) continue;
-      ++total;
-      const int level = k->features.keypoints[i].octave;
-      int observers = 0;
-      for (const auto& [other, keypoint] : p->observations) {
-        if (other == candidate) continue;
-        const KeyFrame* o = map.keyframe(other);
-        if (o && o->features.keypoints[static_cast<std::size_t>(keypoint)].octave <= level + 1) ++observers;
-      }
-      redundant += observers >= options_.redundant_observers ? 1 : 0;
+    {
+      const SharedLock lock(map.mutex(), stats.shared);
+      if (!is_redundant(candidate, map)) continue;
     }
-    if (total == 0 || redundant < options_.redundant_fraction * total) continue;
-    if (!map.neighbours_linked_without(candidate, Map::kCovisibilityEdge)) continue;
-    // Frames tracked against the culled keyframe follow the keyframe that shares most of its points
-    // (its geometry), not its spanning-tree parent: after a loop correction the two can differ by the
-    // drift between them, and the frames belong with the points they were tracked on.
-    const std::vector<Id> best = map.best_covisible(candidate, 1);
-    Id anchor = best.empty() ? k->parent : best.front();
-    if (!map.keyframe(anchor)) anchor = first;
-    retired_[candidate] = {anchor, k->T_cw * map.keyframe(anchor)->T_cw.inverse()};
-    map.erase_keyframe(candidate);
-    ++culled;
+    const ExclusiveLock lock(map.mutex(), stats.exclusive);
+    culled += retire(candidate, first, map) ? 1 : 0;
   }
   return culled;
+}
+
+bool LocalMapper::is_redundant(Id candidate, const Map& map) const {
+  const KeyFrame* k = map.keyframe(candidate);
+  if (!k || !k->loop_edges.empty()) return false;  // a loop closure's anchor stays (essential graph)
+  std::size_t total = 0, redundant = 0;
+  for (std::size_t i = 0; i < k->points.size(); ++i) {
+    const MapPoint* p = k->points[i] == kNoId ? nullptr : map.point(k->points[i]);
+    if (!p) continue;
+    ++total;
+    const int level = k->features.keypoints[i].octave;
+    int observers = 0;
+    for (const auto& [other, keypoint] : p->observations) {
+      if (other == candidate) continue;
+      const KeyFrame* o = map.keyframe(other);
+      if (o && o->features.keypoints[static_cast<std::size_t>(keypoint)].octave <= level + 1) ++observers;
+    }
+    redundant += observers >= options_.redundant_observers ? 1 : 0;
+  }
+  if (total == 0 || redundant < options_.redundant_fraction * total) return false;
+  return map.neighbours_linked_without(candidate, Map::kCovisibilityEdge);
+}
+
+bool LocalMapper::retire(Id candidate, Id first, Map& map) {
+  const KeyFrame* k = map.keyframe(candidate);
+  if (!k || !k->loop_edges.empty() || !map.keyframe(first)) return false;  // changed since it was judged
+  // Frames tracked against the culled keyframe follow the keyframe that shares most of its points
+  // (its geometry), not its spanning-tree parent: after a loop correction the two can differ by the
+  // drift between them, and the frames belong with the points they were tracked on.
+  const std::vector<Id> best = map.best_covisible(candidate, 1);
+  Id anchor = best.empty() ? k->parent : best.front();
+  if (!map.keyframe(anchor)) anchor = first;
+  retired_[candidate] = {anchor, k->T_cw * map.keyframe(anchor)->T_cw.inverse()};
+  map.erase_keyframe(candidate);
+  return true;
 }
 
 }  // namespace sp

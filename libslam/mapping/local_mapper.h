@@ -17,11 +17,13 @@
 //      keyframes before it and whose later points by the keyframes after it is redundant by that
 //      test while being the one thing joining the two. ORB-SLAM's culling has no such guard.
 // Locking: every search (triangulation's matching and checks with one neighbour, fusion's
-// projection into one keyframe, the BA window) runs under the map's shared lock, which tracking
-// can hold at the same time; its result is applied under a short exclusive lock, re-checked
-// against what changed in between (a keypoint that gained a point or was marked dynamic; a loop
-// correction, after which positions of the old frame are dropped). So tracking waits at most for
-// one neighbour's additions, not for a keyframe's whole culling, triangulation and fusion.
+// projection into one keyframe, the judgement of one culling candidate, the BA window) runs under
+// the map's shared lock, which tracking can hold at the same time; its result is applied under a
+// short exclusive lock, re-checked against what changed in between (a keypoint that gained a
+// point or was marked dynamic; a candidate that became a loop anchor; a loop correction, after
+// which positions of the old frame are dropped). So tracking waits at most for one such step, not
+// for a keyframe's whole culling, triangulation and fusion. BA's write-back refreshes the moved
+// points' normals and distances; their descriptors only where the views changed (Map).
 // Without another thread in between (sequential mode) the results are those of one long section.
 #include <atomic>
 #include <optional>
@@ -43,7 +45,7 @@ struct MappingStats {
   std::size_t culled_keyframes = 0;
   double ba_ms = 0.0;   // time in local bundle adjustment
   LockTimes shared;     // the map's shared lock (the searches, collecting the BA window)
-  LockTimes exclusive;  // the map's exclusive lock (applying searches, culling, BA write-back)
+  LockTimes exclusive;  // the map's exclusive lock (applying searches and culling, BA write-back)
   double cpu_ms = 0.0;  // CPU time of the mapping thread for this keyframe
 };
 
@@ -79,7 +81,10 @@ class LocalMapper {
   // (exclusive lock).
   std::size_t fuse_into(Id target, const std::vector<Id>& points, Map& map, MappingStats& stats);
   std::size_t local_ba(Id keyframe, Map& map, const std::atomic<bool>* stop, MappingStats& stats);
-  std::size_t cull_keyframes(Id keyframe, Map& map);
+  // Each candidate judged under the shared lock (is_redundant), retired under the exclusive one.
+  std::size_t cull_keyframes(Id keyframe, Map& map, MappingStats& stats);
+  bool is_redundant(Id candidate, const Map& map) const;
+  bool retire(Id candidate, Id first, Map& map);
 
   MappingOptions options_;
   ProjectionModel model_;

@@ -82,6 +82,51 @@ TEST(Map, LateMaskErasesPointsOnDynamicKeypointsAndBlocksNewObservations) {
   EXPECT_EQ(map.keyframe(a)->points[2], kNoId);
 }
 
+// The descriptor is the most central of the views' descriptors; it is chosen again when the views
+// change (an observation added or removed) and kept when only the position moves, while the
+// normal and distances follow the position every time.
+TEST(Map, PointStatisticsFollowThePositionAndTheDescriptorFollowsTheViews) {
+  Map map;
+  const std::vector<double> scales{1.0, 1.2, 1.44};
+  std::vector<Id> keyframes;
+  for (int n = 0; n < 4; ++n) {
+    KeyFrame k = keyframe_with(1, 0.1 * n);
+    // Keyframes 0-2 see the point with one bit pattern each; keyframe 3 with a mixture that is
+    // closer to each of them than they are to each other.
+    const unsigned char bytes[4] = {0x0F, 0xF0, 0x3C, 0x1E};
+    k.features.descriptors.setTo(bytes[n]);
+    keyframes.push_back(map.add_keyframe(std::move(k)));
+  }
+  MapPoint point;
+  point.position = {0.0, 0.0, 2.0};
+  const Id p = map.add_point(std::move(point));
+  for (int n = 0; n < 3; ++n) map.add_observation(p, keyframes[static_cast<std::size_t>(n)], 0);
+  map.update_point_statistics(p, scales);
+  const auto descriptor_of = [&](Id keyframe) { return map.keyframe(keyframe)->features.descriptors.ptr(0); };
+  const auto expected = [&](const std::vector<Id>& views) {
+    std::vector<const unsigned char*> descriptors;
+    for (Id k : views) descriptors.push_back(descriptor_of(k));
+    return Map::central_descriptor(descriptors);
+  };
+  const auto same = [](const cv::Mat& a, const cv::Mat& b) { return cv::norm(a, b, cv::NORM_HAMMING) == 0; };
+  EXPECT_TRUE(same(map.point(p)->descriptor, expected({keyframes[0], keyframes[1], keyframes[2]})));
+  const double distance_before = map.point(p)->reference_distance;
+
+  map.point(p)->position = {0.0, 0.0, 3.0};  // moved (bundle adjustment), same views
+  map.update_point_statistics(p, scales);
+  EXPECT_NEAR(map.point(p)->reference_distance, 3.0, 1e-12);
+  EXPECT_NE(map.point(p)->reference_distance, distance_before);
+  EXPECT_TRUE(same(map.point(p)->descriptor, expected({keyframes[0], keyframes[1], keyframes[2]})));
+
+  map.add_observation(p, keyframes[3], 0);  // a new view: the descriptor is chosen again
+  map.update_point_statistics(p, scales);
+  EXPECT_TRUE(same(map.point(p)->descriptor, expected(keyframes)));
+  EXPECT_TRUE(same(map.point(p)->descriptor, map.keyframe(keyframes[3])->features.descriptors.row(0)));
+  map.erase_keyframe(keyframes[3]);  // and a lost one
+  map.update_point_statistics(p, scales);
+  EXPECT_TRUE(same(map.point(p)->descriptor, expected({keyframes[0], keyframes[1], keyframes[2]})));
+}
+
 TEST(Atlas, NewMapsKeepOldOnesValid) {
   Atlas atlas;
   Map& first = atlas.active();
