@@ -11,37 +11,42 @@ namespace sp {
 
 namespace {
 
-double squared_error(const ProjectionModel& model, const PoseObservation& observation, const double* pose) {
-  const double* parameters[1] = {pose};
+std::unique_ptr<ceres::CostFunction> pose_residual(const ProjectionModel& model, const PoseObservation& observation) {
   const Measurement& m = observation.measurement;
-  if (m.stereo()) return squared_residual(StereoPoseResidual(model, m, observation.point_w), parameters);
-  return squared_residual(MonoPoseResidual(model, m, observation.point_w), parameters);
+  if (m.stereo()) return std::make_unique<StereoPoseResidual>(model, m, observation.point_w);
+  return std::make_unique<MonoPoseResidual>(model, m, observation.point_w);
 }
 
 }  // namespace
 
+// The residuals and the two robust losses are made once and lent to each round's problem
+// (DO_NOT_TAKE_OWNERSHIP): a round allocates only Ceres's own blocks, not two objects per
+// observation. Tracking solves this 2-3 times per frame with ~500 observations.
 PoseResult optimize_pose(const SE3& initial_T_cw, const std::vector<PoseObservation>& observations,
                          const ProjectionModel& model, const PoseOptimizerOptions& options) {
   if (observations.empty()) throw Error("pose optimisation needs at least one observation");
   PoseBlock pose = pose_to_block(initial_T_cw);
+  std::vector<std::unique_ptr<ceres::CostFunction>> residuals;
+  residuals.reserve(observations.size());
+  for (const PoseObservation& observation : observations) residuals.push_back(pose_residual(model, observation));
+  ceres::HuberLoss mono_loss(std::sqrt(options.chi2_mono)), stereo_loss(std::sqrt(options.chi2_stereo));
   std::vector<bool> inlier(observations.size(), true);
   for (int round = 0; round < options.rounds; ++round) {
     const bool robust = round + 1 < options.rounds || options.robust_last_round;
     ceres::Problem::Options problem_options;
     problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     ceres::Problem problem(problem_options);
     Se3Manifold manifold;
     problem.AddParameterBlock(pose.data(), kPoseAmbient, &manifold);
     int used = 0;
     for (std::size_t i = 0; i < observations.size(); ++i) {
       if (!inlier[i]) continue;
-      const Measurement& m = observations[i].measurement;
-      const double threshold = m.stereo() ? options.chi2_stereo : options.chi2_mono;
-      ceres::LossFunction* loss = robust ? new ceres::HuberLoss(std::sqrt(threshold)) : nullptr;
-      ceres::CostFunction* cost =
-          m.stereo() ? static_cast<ceres::CostFunction*>(new StereoPoseResidual(model, m, observations[i].point_w))
-                     : new MonoPoseResidual(model, m, observations[i].point_w);
-      problem.AddResidualBlock(cost, loss, pose.data());
+      const bool stereo = observations[i].measurement.stereo();
+      ceres::LossFunction* loss =
+          robust ? (stereo ? static_cast<ceres::LossFunction*>(&stereo_loss) : &mono_loss) : nullptr;
+      problem.AddResidualBlock(residuals[i].get(), loss, pose.data());
       ++used;
     }
     if (used == 0) break;
@@ -52,9 +57,10 @@ PoseResult optimize_pose(const SE3& initial_T_cw, const std::vector<PoseObservat
     solver.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
     ceres::Solve(solver, &problem, &summary);
+    const double* parameters[1] = {pose.data()};
     for (std::size_t i = 0; i < observations.size(); ++i) {
       const double threshold = observations[i].measurement.stereo() ? options.chi2_stereo : options.chi2_mono;
-      inlier[i] = squared_error(model, observations[i], pose.data()) <= threshold;
+      inlier[i] = squared_residual(*residuals[i], parameters) <= threshold;
     }
   }
   PoseResult result;
