@@ -76,6 +76,20 @@ bool YamlOptionsReader::parse(const YAML::Node& node, const char* key, std::stri
   return false;
 }
 
+namespace {
+
+// `..` after a symbolic link means the link target's parent, as when the file is opened: a
+// camera.yaml in a symlinked dataset folder names paths relative to where the folder really is.
+// Lexical normalisation would drop the link and its `..` together, so symlinks are resolved first
+// (the existing part of the path; the rest, which may not exist yet, is normalised lexically).
+std::filesystem::path resolved(const std::filesystem::path& path) {
+  std::error_code error;
+  std::filesystem::path out = std::filesystem::weakly_canonical(path, error);
+  return error ? path : out;
+}
+
+}  // namespace
+
 bool YamlOptionsReader::parse(const YAML::Node& node, const char* key, ConfigPath& out) {
   std::string text;
   if (!parse(node, key, text)) return false;
@@ -89,7 +103,7 @@ bool YamlOptionsReader::parse(const YAML::Node& node, const char* key, ConfigPat
     base = tag.size() > command_line.size() + 1 ? std::filesystem::path(tag.substr(command_line.size() + 1))
                                                 : std::filesystem::current_path();
   }
-  out.value = text.empty() || path.is_absolute() ? path : (base / path).lexically_normal();
+  out.value = text.empty() || path.is_absolute() ? path : resolved(base / path);
   return true;
 }
 

@@ -157,6 +157,22 @@ TEST(YamlOptionsReader, OverridesSetValuesAndTheirProblemsNameTheOverride) {
   EXPECT_THROW(read_options_file<Sample>(file, {"no_equals_sign"}), ConfigError);
 }
 
+// A dataset folder that is a symbolic link: `..` in its camera.yaml means the parent of the
+// folder the link points to, as when the operating system opens the path.
+TEST(YamlOptionsReader, PathsInASymlinkedFolderAreRelativeToWhereTheFolderReallyIs) {
+  TempDir dir;
+  std::string config = kGood;
+  const std::string model = "models/net.onnx";
+  config.replace(config.find(model), model.size(), "../" + model);
+  dir.write("store/seq/run.yaml", config);
+  dir.write("store/models/net.onnx", "weights");
+  std::filesystem::create_directories(dir / "work");
+  std::filesystem::create_directory_symlink(dir / "store" / "seq", dir / "work" / "seq");
+  const Sample s = read_options_file<Sample>(dir / "work" / "seq" / "run.yaml");
+  EXPECT_EQ(s.model.value, std::filesystem::canonical(dir / "store" / "models" / "net.onnx"));
+  EXPECT_TRUE(std::filesystem::is_regular_file(s.model.value));
+}
+
 // A path in the file is relative to the file; one given with --set is relative to the working
 // directory (`--config SEQ/camera.yaml --set dynamic.mask_folder=SEQ/mask` means ./SEQ/mask).
 TEST(YamlOptionsReader, OverriddenPathsAreRelativeToTheWorkingDirectory) {
