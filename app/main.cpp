@@ -41,6 +41,7 @@ struct Arguments {
   bool sequential = false;
   bool realtime = false;
   bool save_masks = false;
+  bool save_features = false;
   std::string load_map, save_map;
   bool localize = false;
   int threads = 0;
@@ -64,6 +65,9 @@ void add_options(CLI::App& app, Arguments& args) {
                "deliver frames at the pace of their timestamps, like a live camera (threaded runs)")
       ->excludes("--sequential");
   app.add_flag("--save-masks", args.save_masks, "write each frame's exclusion mask to <out>/masks/");
+  app.add_flag("--save-features", args.save_features,
+               "write each frame's keypoints and the map points they tracked to <out>/features.jsonl "
+               "(for `stillpoint view`)");
   CLI::Option* load =
       app.add_option("--load-map", args.load_map, "start from a map file (--save-map of an earlier run)");
   app.add_option("--save-map", args.save_map, "write the atlas (every map) to this file at the end");
@@ -104,6 +108,7 @@ int run(const Arguments& args) {
     run_options.sequential = args.sequential;
     run_options.realtime = args.realtime;
     run_options.save_masks = args.save_masks;
+    run_options.save_features = args.save_features;
     run_options.frames = args.frames;
     run_options.load_map = args.load_map;
     run_options.save_map = args.save_map;

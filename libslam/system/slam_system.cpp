@@ -6,11 +6,13 @@
 #include <chrono>
 #include <fstream>
 #include <shared_mutex>
+#include <optional>
 #include <thread>
 
 #include "core/error.h"
 #include "core/stopwatch.h"
 #include "core/timing.h"
+#include "io/feature_log.h"
 #include "io/run_record.h"
 #include "map/map_file.h"
 #include "place/vocabulary_io.h"
@@ -117,6 +119,7 @@ class SlamPipeline {
  private:
   void run_frames(StageRunners& runners);
   void process(const Frame& frame, MappingRunner& mapping);
+  void open_feature_log();
   bool interrupted() const { return options_.interrupt && options_.interrupt->load(); }
   void progress_line() const;
   RunSummary summarise() const;
@@ -137,6 +140,7 @@ class SlamPipeline {
   TrackingStage tracking_;
   MappingStage mapping_;
   LoopStage loop_;
+  std::optional<FeatureLog> features_;  // --save-features
   std::vector<FrameRecord> records_;
   Stopwatch started_;
   std::string stop_reason_;  // why the run ended early; empty when it ran to the end
@@ -156,6 +160,19 @@ void SlamPipeline::process(const Frame& frame, MappingRunner& mapping) {
   record.total_ms = time.milliseconds();
   record.rss_mb = resident_mb();
   records_.push_back(std::move(record));
+  if (tracked.features) features_->write(*tracked.features);
+}
+
+// In the output folder, once it exists. Without --save-features an older run's file is removed, so
+// the folder never pairs this run's trajectory with another run's features.
+void SlamPipeline::open_feature_log() {
+  const std::filesystem::path file = options_.out / "features.jsonl";
+  if (options_.save_features) {
+    features_.emplace(file);
+    tracking_.keep_features(true);
+  } else if (std::error_code error; std::filesystem::remove(file, error)) {
+    spdlog::info("{}: removed (an earlier run's; this one runs without --save-features)", file.string());
+  }
 }
 
 void SlamPipeline::progress_line() const {
@@ -236,6 +253,7 @@ RunRecord SlamPipeline::record(const RunSummary& summary) const {
 
 RunSummary SlamPipeline::run() {
   std::exception_ptr error;
+  open_feature_log();
   {
     StageRunners runners = make_stage_runners(!options_.sequential, reader_, mapping_, loop_, cpu_);
     try {

@@ -52,6 +52,14 @@ void TrackingStage::record_relocalisation(const RelocalisationAttempt& attempt, 
       RelocalisationRecord{attempt.success, attempt.map, attempt.candidates, attempt.inliers, attempt.milliseconds};
 }
 
+void TrackingStage::keep_tracked_points(const TrackResult& result, FrameFeatures& features) {
+  features.map = result.map;
+  features.points.assign(features.keypoints.size(), -1);
+  for (std::size_t i = 0; i < result.matched.size() && i < features.points.size(); ++i) {
+    if (result.matched[i] != kNoId) features.points[i] = static_cast<std::int64_t>(result.matched[i]);
+  }
+}
+
 TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_queue) {
   TrackedFrame out;
   FrameRecord& record = out.record;
@@ -60,6 +68,7 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
   const std::size_t index = frame.tracking.index;
   const Timestamp stamp = frame.tracking.stamp;
   frame.tracking.mapping_queue = mapping_queue;
+  if (keep_features_) out.features = FrameFeatures{index, stamp, frame.tracking.features.keypoints, {}, 0};
   const Stopwatch time;
   const TrackResult result = tracker_.track(std::move(frame.tracking), atlas_);
   record.track_ms = time.milliseconds();
@@ -75,6 +84,7 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
     poses_.add(index, result.T_cw);
     place(result, stamp);
   }
+  if (out.features) keep_tracked_points(result, *out.features);
   if (result.new_keyframe != kNoId) {
     keyframe_of_frame_[index] = {result.map, result.new_keyframe};
     if (masker_) masker_->keep(index);

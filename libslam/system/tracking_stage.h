@@ -11,6 +11,7 @@
 
 #include "dynamic/dynamic_masker.h"
 #include "dynamic/pose_history.h"
+#include "io/feature_log.h"
 #include "system/frame_preparation.h"
 #include "tracking/tracker.h"
 
@@ -34,6 +35,7 @@ struct FramePlacement {
 struct TrackedFrame {
   FrameRecord record;
   std::optional<KeyframeJob> keyframe;
+  std::optional<FrameFeatures> features;  // when the stage was asked to keep them
 };
 
 class TrackingStage {
@@ -49,10 +51,13 @@ class TrackingStage {
   std::size_t losses() const { return losses_; }
   const std::vector<MapLink>& links() const { return tracker_.links(); }
   void start_in_loaded_maps(bool localize) { tracker_.start_in_loaded_maps(localize); }
+  // Every processed frame's TrackedFrame then carries its keypoints and the points they tracked.
+  void keep_features(bool keep) { keep_features_ = keep; }
 
  private:
   std::size_t erase_late_dynamic(const PreparedFrame& frame);
   void place(const TrackResult& result, const Timestamp& stamp);
+  static void keep_tracked_points(const TrackResult& result, FrameFeatures& features);
   static void record_times(const TrackTimes& times, FrameRecord& record);
   static void record_relocalisation(const RelocalisationAttempt& attempt, FrameRecord& record);
 
@@ -63,6 +68,7 @@ class TrackingStage {
   std::map<std::size_t, std::pair<std::size_t, Id>> keyframe_of_frame_;  // frame index -> (map, keyframe)
   std::vector<FramePlacement> placements_;
   std::size_t losses_ = 0;
+  bool keep_features_ = false;
 };
 
 }  // namespace sp

@@ -219,7 +219,8 @@ bool Tracker::initialize(TrackingFrame& frame, Map& map, TrackResult& result) {
   remember_reference_pose(map);
   velocity_.reset();
   last_matched_.clear();
-  for (Id id : map.keyframe(result.new_keyframe)->points) {
+  result.matched = map.keyframe(result.new_keyframe)->points;
+  for (Id id : result.matched) {
     if (id != kNoId) last_matched_.push_back(id);
   }
   result.T_cw = T_cw;
@@ -366,6 +367,7 @@ void Tracker::accept(TrackingFrame& frame, Map& map, SE3 T_cw, const std::vector
   result.state = state_;
   result.T_cw = T_cw;
   result.reference = reference_;
+  result.matched = matched;
 }
 
 // Relocalisation in each of `maps` in turn; the first success makes its map the active one and

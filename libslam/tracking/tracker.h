@@ -62,6 +62,7 @@ struct TrackResult {
   std::optional<std::size_t> returned_from;  // relocalised into another map: the map it left
   std::size_t matches = 0;
   std::size_t inliers = 0;
+  std::vector<Id> matched;  // when Ok: per keypoint, the map point it tracked (kNoId: none)
   RelocalisationAttempt relocalisation;
   TrackTimes times;
 };
