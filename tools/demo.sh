@@ -32,7 +32,8 @@ fi
 echo "run 1: unmasked"
 "$SLAM" --config "$CONFIG" --dataset "$SEQUENCE" --out "$OUT/unmasked" --sequential --set dynamic.enabled=false
 echo "run 2: $LABEL"
-"$SLAM" --config "$CONFIG" --dataset "$SEQUENCE" --out "$OUT/slam" --sequential "${MASKING[@]}"
+"$SLAM" --config "$CONFIG" --dataset "$SEQUENCE" --out "$OUT/slam" --sequential --save-masks --save-features \
+  "${MASKING[@]}"
 echo
 "$TOOLS" eval "$SEQUENCE/groundtruth.txt" "$OUT/unmasked/CameraTrajectory.txt" \
   --frames "$SEQUENCE" --name default_dynamic --label unmasked --out "$OUT/eval_unmasked" > /dev/null

@@ -21,13 +21,29 @@ from stillpoint.cli import (
     run,
     sim,
     timing,
+    view,
 )
 from stillpoint.errors import StillpointError
 
 EXIT_FAILURE = 1
 EXIT_INTERRUPTED = 130  # 128 + SIGINT, as shells report it
 DEBUG_FLAG = "--debug"  # accepted anywhere on the command line
-SUBCOMMANDS = (doctor, run, sim, bag, eval, compare, bench, model, masks, place, config, dataset, timing)
+SUBCOMMANDS = (
+    doctor,
+    run,
+    sim,
+    bag,
+    eval,
+    compare,
+    bench,
+    model,
+    masks,
+    place,
+    config,
+    dataset,
+    timing,
+    view,
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

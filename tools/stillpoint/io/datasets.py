@@ -69,3 +69,41 @@ def find_groundtruth(dataset: Path) -> Path | None:
         if candidate.is_file():
             return candidate
     return None
+
+
+def _listed_images(path: Path, root: Path, separator: str | None, scale: float) -> list[tuple[float, Path]]:
+    frames = []
+    for line in path.read_text().splitlines():
+        text = line.strip()
+        if not text or text.startswith("#"):
+            continue
+        fields = [field.strip() for field in text.split(separator)]
+        if len(fields) < 2:
+            raise StillpointError(f"{path}: '{text}' is not 'timestamp image'")
+        try:
+            stamp = float(fields[0]) / scale
+        except ValueError:
+            raise StillpointError(f"{path}: '{fields[0]}' is not a timestamp") from None
+        frames.append((stamp, root / fields[1]))
+    return frames
+
+
+def frame_images(dataset: Path) -> list[tuple[float, Path]]:
+    """(time [s], colour or left image) per frame listed by a dataset folder, in its order: our
+    layout's frames.txt, TUM rgb.txt, EuRoC cam0, KITTI image_0."""
+    dataset = Path(dataset)
+    manifest = dataset / "dataset.yaml"
+    if manifest.is_file():
+        listed = (yaml.safe_load(manifest.read_text()) or {}).get("frames", "frames.txt")
+        return _listed_images(dataset / listed, dataset, None, 1.0)
+    if (dataset / "rgb.txt").is_file():
+        return _listed_images(dataset / "rgb.txt", dataset, None, 1.0)
+    euroc = dataset / "mav0" / "cam0"
+    if (euroc / "data.csv").is_file():
+        return _listed_images(euroc / "data.csv", euroc / "data", ",", NANOSECONDS)
+    if (dataset / "times.txt").is_file():
+        stamps = frame_timestamps(dataset / "times.txt")
+        return [(float(t), dataset / "image_0" / f"{i:06d}.png") for i, t in enumerate(stamps)]
+    raise StillpointError(
+        f"{dataset}: no frame list found (rgb.txt, mav0/cam0/data.csv, times.txt, dataset.yaml)"
+    )

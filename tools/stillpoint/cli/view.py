@@ -1,0 +1,120 @@
+"""`stillpoint view RUN [--dataset DIR] [--reference GT] [--save FILE.rrd | --serve]`: look at a
+finished run in rerun (tools/stillpoint/view/recording.py lists what is shown)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import threading
+from pathlib import Path
+
+from stillpoint.core.corrections import CORRECTIONS
+from stillpoint.errors import StillpointError
+from stillpoint.view.recording import ViewRequest, ViewSummary, build_recording, new_stream, save_recording
+
+DEFAULT_WEB_PORT = 9090
+DEFAULT_GRPC_PORT = 9876
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    parser = subparsers.add_parser(
+        "view",
+        help="look at a finished run in the rerun viewer (trajectories, map, keyframes, images, masks)",
+        description="Builds a rerun recording of a stillpoint-slam output folder: the estimated "
+        "trajectory of each map and the ground truth (aligned as `stillpoint eval` aligns), keyframes "
+        "as camera frusta, map.ply's points coloured by height, each frame's image with its dynamic "
+        "mask (runs with --save-masks) and keypoints (runs with --save-features: tracked green, "
+        "untracked orange), per-frame time series from run.json and events (losses, new maps, "
+        "relocalisations, loops). Without --save or --serve it opens rerun's native viewer, which "
+        "needs a display.",
+    )
+    parser.add_argument("run", type=Path, help="the --out folder of a stillpoint-slam run")
+    parser.add_argument("--dataset", type=Path, help="the run's dataset folder: its images and ground truth")
+    parser.add_argument(
+        "--reference", type=Path, help="ground truth (default: the dataset's, when it has one)"
+    )
+    parser.add_argument(
+        "--reference-correction",
+        choices=sorted(CORRECTIONS),
+        default="none",
+        help="correct the reference first, as in `stillpoint eval` (bonn: Bonn marker -> camera)",
+    )
+    parser.add_argument("--image-every", type=int, default=1, help="log every Nth frame's image (1: all)")
+    output = parser.add_mutually_exclusive_group()
+    output.add_argument("--save", type=Path, metavar="FILE.rrd", help="write the recording to this file")
+    output.add_argument(
+        "--serve",
+        action="store_true",
+        help="serve rerun's web viewer on 127.0.0.1 (for a machine without a display); Ctrl-C stops it",
+    )
+    parser.add_argument(
+        "--web-port", type=int, default=DEFAULT_WEB_PORT, help="--serve: the web viewer's port"
+    )
+    parser.add_argument(
+        "--grpc-port", type=int, default=DEFAULT_GRPC_PORT, help="--serve: the data server's port"
+    )
+    parser.set_defaults(handler=lambda args, extra: view(args))
+
+
+def request_from_args(args: argparse.Namespace) -> ViewRequest:
+    return ViewRequest(args.run, args.dataset, args.reference, args.reference_correction, args.image_every)
+
+
+def describe(summary: ViewSummary) -> str:
+    parts = [
+        f"{summary.frames} frames",
+        f"{summary.keyframes} keyframes",
+        f"{summary.map_points} map points",
+        f"{summary.images} images",
+        f"{summary.masks} masks",
+        f"{summary.features} frames with keypoints",
+    ]
+    if summary.reference is not None:
+        ate = "" if summary.ate_rmse is None else f" (ATE RMSE {summary.ate_rmse:.4f} m)"
+        parts.append(f"reference {summary.reference}{ate}")
+    return ", ".join(parts)
+
+
+def _wait_for_interrupt() -> None:
+    stop = threading.Event()
+    signal.signal(signal.SIGINT, lambda *_: stop.set())
+    signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    stop.wait()
+
+
+def serve(request: ViewRequest, web_port: int, grpc_port: int) -> int:
+    import rerun as rr
+
+    stream = new_stream(str(request.run))
+    try:
+        uri = stream.serve_grpc(grpc_port=grpc_port)
+        rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=uri)
+    except RuntimeError as error:
+        raise StillpointError(f"cannot serve the viewer on ports {web_port}/{grpc_port}: {error}") from None
+    summary = build_recording(request, stream)
+    stream.flush()
+    print(f"serving {describe(summary)}")
+    print(f"open http://127.0.0.1:{web_port}/?url={uri} (Ctrl-C stops)", flush=True)
+    _wait_for_interrupt()
+    return 0
+
+
+def view(args: argparse.Namespace) -> int:
+    request = request_from_args(args)
+    if args.save is not None:
+        summary = save_recording(request, args.save)
+        print(f"{args.save}: {describe(summary)}")
+        return 0
+    if args.serve:
+        return serve(request, args.web_port, args.grpc_port)
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise StillpointError(
+            "no display here: use --save FILE.rrd (open it with `rerun FILE.rrd`) or --serve"
+        )
+    stream = new_stream(str(request.run))
+    stream.spawn()
+    summary = build_recording(request, stream)
+    stream.flush()
+    print(f"sent to the rerun viewer: {describe(summary)}")
+    return 0
