@@ -14,6 +14,7 @@
 
 #include "core/error.h"
 #include "guarded_main.h"
+#include "stillpoint_commit.h"
 #include "system/config.h"
 #include "system/dataset_check.h"
 #include "system/slam_system.h"
@@ -85,7 +86,7 @@ void add_options(CLI::App& app, Arguments& args) {
   app.add_flag("--dry-run", args.dry_run, "validate the config and every dataset frame, print a summary");
   app.add_flag("--print-config", args.print_config, "print the resolved configuration as YAML");
   sp::app::add_log_level_option(app, args.log_level);
-  app.set_version_flag("--version", std::string("stillpoint-slam ") + STILLPOINT_VERSION + "\nOpenCV " + CV_VERSION);
+  app.set_version_flag("--version", std::string("stillpoint-slam ") + STILLPOINT_VERSION + " (" + STILLPOINT_COMMIT + ")\nOpenCV " + CV_VERSION);
 }
 
 int run(const Arguments& args) {
@@ -114,6 +115,7 @@ int run(const Arguments& args) {
     run_options.save_map = args.save_map;
     run_options.localize = args.localize;
     run_options.version = STILLPOINT_VERSION;
+    run_options.commit = STILLPOINT_COMMIT;
     run_options.config_text = sp::config_to_yaml(config);
     run_options.interrupt = &interrupt_requested;
     std::signal(SIGINT, on_interrupt);

@@ -161,6 +161,7 @@ ordered_json selection_json(const FrameSelection& selection) {
 std::string run_record_json(const RunRecord& record) {
   const ordered_json head{{"format", "stillpoint-run"},
                           {"version", record.version},
+                          {"commit", record.commit},
                           {"mode", record.mode},
                           {"selection", selection_json(record.selection)},
                           {"complete", record.complete},

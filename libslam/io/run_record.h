@@ -113,6 +113,7 @@ struct MapLinkRecord {
 
 struct RunRecord {
   std::string version;
+  std::string commit;        // `git describe` of the source the binary was built from
   std::string mode;          // sequential or threaded
   FrameSelection selection;  // the frames of the dataset the run was given
   std::string config_text;   // the resolved configuration (YAML)

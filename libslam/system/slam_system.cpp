@@ -228,6 +228,7 @@ MapContext SlamPipeline::map_context() const {
 RunRecord SlamPipeline::record(const RunSummary& summary) const {
   RunRecord record;
   record.version = options_.version;
+  record.commit = options_.commit;
   record.mode = options_.sequential ? "sequential" : "threaded";
   record.selection = options_.frames;
   record.config_text = options_.config_text;

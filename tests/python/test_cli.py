@@ -16,6 +16,7 @@ def test_doctor_reports_binary_opencv_packages_and_shared(binary, capsys):
     report = json.loads(capsys.readouterr().out)
     assert report["binary"]["ok"] is True
     assert report["binary"]["version"] == "0.1.0"
+    assert report["binary"]["commit"] not in ("", "unknown")  # built from this checkout
     assert report["binary"]["opencv"].startswith("4.")
     assert report["packages"]["evo"] is not None
     assert set(report["shared"]) == {"path", "datasets", "models"}

@@ -44,7 +44,11 @@ def binary_report() -> dict[str, Any]:
     info: dict[str, Any] = {"path": str(binary), "ok": result.returncode == 0}
     for line in lines:
         name, _, version = line.partition(" ")
-        info["version" if name == "stillpoint-slam" else name.lower()] = version
+        if name == "stillpoint-slam":  # "stillpoint-slam 0.1.0 (COMMIT)"
+            version, _, commit = version.partition(" ")
+            info["version"], info["commit"] = version, commit.strip("()") or "unknown"
+        else:
+            info[name.lower()] = version
     return info
 
 
@@ -83,7 +87,8 @@ def format_report(report: dict[str, Any]) -> str:
     binary = report["binary"]
     lines = [
         f"stillpoint tools  {report['stillpoint']} (Python {report['python']})",
-        f"stillpoint-slam   {binary.get('version')}  [{binary.get('path') or 'missing'}]",
+        f"stillpoint-slam   {binary.get('version')} ({binary.get('commit', 'unknown')})  "
+        f"[{binary.get('path') or 'missing'}]",
         f"OpenCV (binary)   {binary.get('opencv', 'unknown')}",
         "Python packages:",
     ]

@@ -7,6 +7,7 @@ import argparse
 import os
 import signal
 import threading
+from collections.abc import Sequence
 from pathlib import Path
 
 from stillpoint.core.corrections import CORRECTIONS
@@ -118,3 +119,10 @@ def view(args: argparse.Namespace) -> int:
     stream.flush()
     print(f"sent to the rerun viewer: {describe(summary)}")
     return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """`stillpoint view ARGS` (the one entry-point signature of every cli module)."""
+    from stillpoint.cli.main import main as stillpoint_main
+
+    return stillpoint_main(["view", *(argv or [])])
