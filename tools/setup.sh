@@ -15,6 +15,7 @@ APT_PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libopencv-dev libeigen3-dev libceres-dev libyaml-cpp-dev libcli11-dev libspdlog-dev
   libgtest-dev libbenchmark-dev nlohmann-json3-dev clang-format clang-tidy
+  chromium  # headless: the browser test of `stillpoint report` and its --screenshot
 )
 
 say() { printf '[setup] %s\n' "$*"; }

@@ -269,3 +269,19 @@ def test_mask_scores_are_exact_on_known_masks(tmp_path, capsys):
     (tmp_path / "truth" / "a.png").unlink()
     assert main.main(["masks", "score", str(tmp_path / "truth"), str(tmp_path / "ours")]) == 1
     assert "a.png: missing or not a decodable mask image" in capsys.readouterr().err
+
+
+def test_atomically_written_files_and_folders_get_the_usual_permissions(tmp_path):
+    import os
+
+    from stillpoint.io.atomic import atomic_directory, write_text_atomically
+
+    umask = os.umask(0o022)
+    try:
+        write_text_atomically(tmp_path / "report.md", "text")
+        with atomic_directory(tmp_path / "eval") as work:
+            (work / "metrics.json").write_text("{}")
+    finally:
+        os.umask(umask)
+    assert (tmp_path / "report.md").stat().st_mode & 0o777 == 0o644
+    assert (tmp_path / "eval").stat().st_mode & 0o777 == 0o755

@@ -30,6 +30,7 @@ from stillpoint.runner.bench import (
 )
 from stillpoint.runner.cluster import ClusterOptions, parse_data_root
 from stillpoint.runner.evaluate import EvalRequest, run_evaluation
+from stillpoint.view.report import write_report
 
 REPORT_ROWS = (
     ("ape_trans", "rmse"),
@@ -73,6 +74,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="what finished runs are keyed by besides their matrix entry (default: git describe of "
         "this checkout); runs made at another commit are done again",
     )
+    parser.add_argument(
+        "--no-html", action="store_true", help="skip report.html (the `stillpoint report` of the matrix)"
+    )
     parser.set_defaults(
         handler=lambda args, extra: run_bench(
             args.matrix,
@@ -83,6 +87,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
             scheduler=args.scheduler,
             data_root=args.data_root,
             commit=args.commit,
+            html=not args.no_html,
         )
     )
 
@@ -209,6 +214,7 @@ def run_bench(
     scheduler: str | None = None,
     data_root: list[str] | None = None,
     commit: str | None = None,
+    html: bool = True,
 ) -> int:
     matrix = load_matrix(matrix_path)
     if stride is not None:
@@ -255,11 +261,15 @@ def run_bench(
         for c in cells
     ]
     write_text_atomically(
-        out / "report.json", json.dumps({"matrix": matrix.name, "cells": summary}, indent=2) + "\n"
+        out / "report.json",
+        json.dumps({"matrix": matrix.name, "commit": commit, "cells": summary}, indent=2) + "\n",
     )
+    if html:
+        write_report([out], out / "report.html")
     failed = sum(len(c.failed) for c in cells)
     print(report_markdown(matrix, cells, []))
-    print(f"report: {out / 'report.md'}" + (f" ({failed} run(s) failed)" if failed else ""))
+    written = f"{out / 'report.md'}" + (f", {out / 'report.html'}" if html else "")
+    print(f"report: {written}" + (f" ({failed} run(s) failed)" if failed else ""))
     return 0 if failed == 0 else 1
 
 

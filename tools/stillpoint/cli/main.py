@@ -18,6 +18,7 @@ from stillpoint.cli import (
     masks,
     model,
     place,
+    report,
     run,
     sim,
     timing,
@@ -43,6 +44,7 @@ SUBCOMMANDS = (
     dataset,
     timing,
     view,
+    report,
 )
 
 

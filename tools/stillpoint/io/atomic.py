@@ -11,6 +11,17 @@ from pathlib import Path
 
 from stillpoint.errors import StillpointError
 
+FILE_MODE = 0o666  # before the umask, as open() creates files
+FOLDER_MODE = 0o777  # before the umask, as mkdir() creates folders
+
+
+def _with_umask(mode: int) -> int:
+    """`mode` less the process's umask: what a plain open()/mkdir() would have made (tempfile's
+    own 0600/0700 would leave reports unreadable to anyone else)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return mode & ~umask
+
 
 @contextlib.contextmanager
 def atomic_directory(target: Path) -> Iterator[Path]:
@@ -24,6 +35,7 @@ def atomic_directory(target: Path) -> Iterator[Path]:
     except BaseException:
         shutil.rmtree(work, ignore_errors=True)
         raise
+    work.chmod(_with_umask(FOLDER_MODE))
     if target.exists():
         shutil.rmtree(target)
     os.replace(work, target)
@@ -46,6 +58,7 @@ def write_text_atomically(path: Path, text: str) -> None:
     try:
         with os.fdopen(handle, "w") as stream:
             stream.write(text)
+        os.chmod(temporary, _with_umask(FILE_MODE))
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
