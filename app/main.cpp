@@ -43,6 +43,7 @@ struct Arguments {
   bool realtime = false;
   bool save_masks = false;
   bool save_features = false;
+  std::filesystem::path stream;
   std::string load_map, save_map;
   bool localize = false;
   int threads = 0;
@@ -69,6 +70,9 @@ void add_options(CLI::App& app, Arguments& args) {
   app.add_flag("--save-features", args.save_features,
                "write each frame's keypoints and the map points they tracked to <out>/features.jsonl "
                "(for `stillpoint view`)");
+  app.add_option("--stream", args.stream,
+                 "send each frame (pose, keypoints, mask) to this Unix datagram socket, bound by `stillpoint view "
+                 "--live SOCKET`; never waits for it (records it cannot take are dropped and counted in run.json)");
   CLI::Option* load =
       app.add_option("--load-map", args.load_map, "start from a map file (--save-map of an earlier run)");
   app.add_option("--save-map", args.save_map, "write the atlas (every map) to this file at the end");
@@ -86,7 +90,8 @@ void add_options(CLI::App& app, Arguments& args) {
   app.add_flag("--dry-run", args.dry_run, "validate the config and every dataset frame, print a summary");
   app.add_flag("--print-config", args.print_config, "print the resolved configuration as YAML");
   sp::app::add_log_level_option(app, args.log_level);
-  app.set_version_flag("--version", std::string("stillpoint-slam ") + STILLPOINT_VERSION + " (" + STILLPOINT_COMMIT + ")\nOpenCV " + CV_VERSION);
+  app.set_version_flag("--version", std::string("stillpoint-slam ") + STILLPOINT_VERSION + " (" + STILLPOINT_COMMIT +
+                                        ")\nOpenCV " + CV_VERSION);
 }
 
 int run(const Arguments& args) {
@@ -110,6 +115,7 @@ int run(const Arguments& args) {
     run_options.realtime = args.realtime;
     run_options.save_masks = args.save_masks;
     run_options.save_features = args.save_features;
+    run_options.stream = args.stream;
     run_options.frames = args.frames;
     run_options.load_map = args.load_map;
     run_options.save_map = args.save_map;

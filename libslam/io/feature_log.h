@@ -3,33 +3,21 @@
 // per frame, its keypoints (outside the dynamic mask) and the map point each one tracked. JSON
 // lines, one frame per line after a header line naming the format and its version, so a run that
 // stops part-way leaves every frame it finished readable (run.json says whether it completed).
-#include <cstdint>
 #include <filesystem>
 #include <fstream>
-#include <vector>
 
-#include <opencv2/core/types.hpp>
-
-#include "core/timestamp.h"
+#include "io/frame_view.h"
 
 namespace sp {
 
 inline constexpr int kFeatureLogVersion = 1;
-
-struct FrameFeatures {
-  std::size_t index = 0;
-  Timestamp stamp;
-  std::vector<cv::KeyPoint> keypoints;  // image pixels (distorted, as extracted)
-  std::vector<std::int64_t> points;     // per keypoint: the map point it tracked, -1 none
-  std::size_t map = 0;                  // the atlas map those point ids belong to
-};
 
 class FeatureLog {
  public:
   // Throws Error when the file cannot be created.
   explicit FeatureLog(const std::filesystem::path& file);
   // Throws Error when the line cannot be written (disk full).
-  void write(const FrameFeatures& frame);
+  void write(const FrameView& frame);
 
  private:
   std::filesystem::path file_;

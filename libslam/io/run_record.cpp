@@ -90,13 +90,23 @@ ordered_json cpu_json(const std::vector<std::pair<std::string, double>>& seconds
 }
 
 ordered_json summary_json(const RunRecordSummary& s) {
-  return {{"frames", s.frames},       {"tracked", s.tracked},
-          {"keyframes", s.keyframes}, {"points", s.points},
-          {"maps", s.maps},           {"main_map", s.main_map},
-          {"losses", s.losses},       {"skipped_frames", s.skipped_frames},
-          {"seconds", s.seconds},     {"relocalisations", s.relocalisations},
-          {"returns", s.returns},     {"lost_seconds", s.lost_seconds},
-          {"loops", s.loops},         {"cpu_seconds", cpu_json(s.cpu_seconds)}};
+  return {
+      {"frames", s.frames},
+      {"tracked", s.tracked},
+      {"keyframes", s.keyframes},
+      {"points", s.points},
+      {"maps", s.maps},
+      {"main_map", s.main_map},
+      {"losses", s.losses},
+      {"skipped_frames", s.skipped_frames},
+      {"seconds", s.seconds},
+      {"relocalisations", s.relocalisations},
+      {"returns", s.returns},
+      {"lost_seconds", s.lost_seconds},
+      {"loops", s.loops},
+      {"cpu_seconds", cpu_json(s.cpu_seconds)},
+      {"stream", s.stream ? ordered_json{{"socket", *s.stream}, {"sent", s.stream_sent}, {"dropped", s.stream_dropped}}
+                          : ordered_json()}};
 }
 
 ordered_json global_ba_json(const std::optional<GlobalBaRecord>& g) {

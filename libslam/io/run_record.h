@@ -104,6 +104,9 @@ struct RunRecordSummary {
   // global_ba when threaded) and of the whole process (the rest: segmentation, OpenCV and solver
   // worker threads).
   std::vector<std::pair<std::string, double>> cpu_seconds{};
+  // --stream: where the records went, how many the receiver took and how many were dropped.
+  std::optional<std::string> stream;
+  std::size_t stream_sent = 0, stream_dropped = 0;
 };
 
 // Tracking left map `from` for map `to` at frame `frame` (relocalised into an older map).

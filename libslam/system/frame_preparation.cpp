@@ -37,6 +37,7 @@ void FramePreparation::mask(const Frame& frame, const cv::Mat& grey, PreparedFra
     return poses_.rotation_homography(from, frame.index);
   });
   mask = m.mask;
+  out.mask = mask.empty() ? cv::Mat() : mask.pixels();
   if (!m.source_mask.empty()) {
     out.late_frame = m.source_frame;
     out.late_mask = m.source_mask;

@@ -26,6 +26,7 @@ struct PreparedFrame {
   // (tracking erases the keyframe's points on people).
   long late_frame = -1;
   cv::Mat late_mask;
+  cv::Mat mask;  // the frame's exclusion mask (CV_8UC1, non-zero = dynamic); empty without masking
 };
 
 class FramePreparation {

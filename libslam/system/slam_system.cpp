@@ -5,14 +5,15 @@
 #include <unistd.h>
 #include <chrono>
 #include <fstream>
-#include <shared_mutex>
 #include <optional>
+#include <shared_mutex>
 #include <thread>
 
 #include "core/error.h"
 #include "core/stopwatch.h"
 #include "core/timing.h"
 #include "io/feature_log.h"
+#include "io/frame_stream.h"
 #include "io/run_record.h"
 #include "map/map_file.h"
 #include "place/vocabulary_io.h"
@@ -119,7 +120,7 @@ class SlamPipeline {
  private:
   void run_frames(StageRunners& runners);
   void process(const Frame& frame, MappingRunner& mapping);
-  void open_feature_log();
+  void open_view_outputs();
   bool interrupted() const { return options_.interrupt && options_.interrupt->load(); }
   void progress_line() const;
   RunSummary summarise() const;
@@ -141,6 +142,7 @@ class SlamPipeline {
   MappingStage mapping_;
   LoopStage loop_;
   std::optional<FeatureLog> features_;  // --save-features
+  std::optional<FrameStream> stream_;   // --stream
   std::vector<FrameRecord> records_;
   Stopwatch started_;
   std::string stop_reason_;  // why the run ended early; empty when it ran to the end
@@ -160,19 +162,28 @@ void SlamPipeline::process(const Frame& frame, MappingRunner& mapping) {
   record.total_ms = time.milliseconds();
   record.rss_mb = resident_mb();
   records_.push_back(std::move(record));
-  if (tracked.features) features_->write(*tracked.features);
+  if (tracked.view && features_) features_->write(*tracked.view);
+  if (tracked.view && stream_) stream_->send(*tracked.view);
 }
 
-// In the output folder, once it exists. Without --save-features an older run's file is removed, so
-// the folder never pairs this run's trajectory with another run's features.
-void SlamPipeline::open_feature_log() {
+// The per-frame views' outputs. features.jsonl goes in the output folder, once it exists; without
+// --save-features an older run's file is removed, so the folder never pairs this run's trajectory
+// with another run's features.
+void SlamPipeline::open_view_outputs() {
   const std::filesystem::path file = options_.out / "features.jsonl";
   if (options_.save_features) {
     features_.emplace(file);
-    tracking_.keep_features(true);
   } else if (std::error_code error; std::filesystem::remove(file, error)) {
     spdlog::info("{}: removed (an earlier run's; this one runs without --save-features)", file.string());
   }
+  if (!options_.stream.empty()) {
+    const PinholeOptions& k = geometry_.camera.intrinsics();
+    stream_.emplace(options_.stream,
+                    StreamCamera{geometry_.camera.width(), geometry_.camera.height(), k.fx, k.fy, k.cx, k.cy});
+    spdlog::info("streaming frames to {} (never waits for the receiver: records it cannot take are dropped)",
+                 options_.stream.string());
+  }
+  if (features_ || stream_) tracking_.keep_views(stream_.has_value());
 }
 
 void SlamPipeline::progress_line() const {
@@ -249,12 +260,17 @@ RunRecord SlamPipeline::record(const RunSummary& summary) const {
   record.summary.loops = record.loops.size();
   record.summary.cpu_seconds = cpu_.entries();
   record.summary.cpu_seconds.emplace_back("process", process_cpu_seconds());
+  if (stream_) {
+    record.summary.stream = stream_->socket().string();
+    record.summary.stream_sent = stream_->counts().sent;
+    record.summary.stream_dropped = stream_->counts().dropped;
+  }
   return record;
 }
 
 RunSummary SlamPipeline::run() {
   std::exception_ptr error;
-  open_feature_log();
+  open_view_outputs();
   {
     StageRunners runners = make_stage_runners(!options_.sequential, reader_, mapping_, loop_, cpu_);
     try {
@@ -272,6 +288,7 @@ RunSummary SlamPipeline::run() {
     runners.frames->stop();
   }
   cpu_.add_this_thread("main");
+  if (stream_) stream_->finish(records_.size());
   RunSummary summary = summarise();
   if (!records_.empty()) {
     RunRecord run_record = record(summary);

@@ -30,6 +30,7 @@ struct RunOptions {
   bool realtime = false;           // deliver frames at the pace of their timestamps, like a live camera
   bool save_masks = false;         // write each frame's exclusion mask to <out>/masks/<image stem>.png
   bool save_features = false;      // write each frame's keypoints and tracked points to <out>/features.jsonl
+  std::filesystem::path stream;    // send each frame's record to this Unix datagram socket (io/frame_stream.h)
   FrameSelection frames;           // which frames of the dataset are read (start, count, stride)
   std::filesystem::path load_map;  // start from this atlas file (map/map_file.h)
   std::filesystem::path save_map;  // write the atlas here at the end (also of a run that stopped early)

@@ -1,5 +1,6 @@
 #include "system/tracking_stage.h"
 
+#include <cmath>
 #include <mutex>
 #include <shared_mutex>
 
@@ -52,11 +53,22 @@ void TrackingStage::record_relocalisation(const RelocalisationAttempt& attempt, 
       RelocalisationRecord{attempt.success, attempt.map, attempt.candidates, attempt.inliers, attempt.milliseconds};
 }
 
-void TrackingStage::keep_tracked_points(const TrackResult& result, FrameFeatures& features) {
-  features.map = result.map;
-  features.points.assign(features.keypoints.size(), -1);
-  for (std::size_t i = 0; i < result.matched.size() && i < features.points.size(); ++i) {
-    if (result.matched[i] != kNoId) features.points[i] = static_cast<std::int64_t>(result.matched[i]);
+void TrackingStage::complete_view(const TrackResult& result, FrameView& view) {
+  view.map = result.map;
+  view.state = to_string(result.state);
+  if (result.state == TrackingState::Ok) view.T_wc = result.T_cw.inverse();
+  view.keyframe = result.new_keyframe;
+  view.points.assign(view.keypoints.size(), -1);
+  for (std::size_t i = 0; i < result.matched.size() && i < view.points.size(); ++i) {
+    if (result.matched[i] != kNoId) view.points[i] = static_cast<std::int64_t>(result.matched[i]);
+  }
+  if (!view_positions_ || result.matched.empty()) return;
+  const Map& map = atlas_.map(result.map);
+  std::shared_lock lock(map.mutex());
+  for (std::int64_t id : view.points) {
+    if (id < 0) continue;
+    const MapPoint* point = map.point(id);
+    view.positions.push_back(point ? point->position : Eigen::Vector3d::Constant(std::nan("")));
   }
 }
 
@@ -68,7 +80,13 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
   const std::size_t index = frame.tracking.index;
   const Timestamp stamp = frame.tracking.stamp;
   frame.tracking.mapping_queue = mapping_queue;
-  if (keep_features_) out.features = FrameFeatures{index, stamp, frame.tracking.features.keypoints, {}, 0};
+  if (keep_views_) {
+    out.view.emplace();
+    out.view->index = index;
+    out.view->stamp = stamp;
+    out.view->keypoints = frame.tracking.features.keypoints;
+    out.view->mask = frame.mask;
+  }
   const Stopwatch time;
   const TrackResult result = tracker_.track(std::move(frame.tracking), atlas_);
   record.track_ms = time.milliseconds();
@@ -84,7 +102,7 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
     poses_.add(index, result.T_cw);
     place(result, stamp);
   }
-  if (out.features) keep_tracked_points(result, *out.features);
+  if (out.view) complete_view(result, *out.view);
   if (result.new_keyframe != kNoId) {
     keyframe_of_frame_[index] = {result.map, result.new_keyframe};
     if (masker_) masker_->keep(index);

@@ -11,7 +11,7 @@
 
 #include "dynamic/dynamic_masker.h"
 #include "dynamic/pose_history.h"
-#include "io/feature_log.h"
+#include "io/frame_view.h"
 #include "system/frame_preparation.h"
 #include "tracking/tracker.h"
 
@@ -35,7 +35,7 @@ struct FramePlacement {
 struct TrackedFrame {
   FrameRecord record;
   std::optional<KeyframeJob> keyframe;
-  std::optional<FrameFeatures> features;  // when the stage was asked to keep them
+  std::optional<FrameView> view;  // when the stage was asked to keep views (keep_views)
 };
 
 class TrackingStage {
@@ -51,13 +51,17 @@ class TrackingStage {
   std::size_t losses() const { return losses_; }
   const std::vector<MapLink>& links() const { return tracker_.links(); }
   void start_in_loaded_maps(bool localize) { tracker_.start_in_loaded_maps(localize); }
-  // Every processed frame's TrackedFrame then carries its keypoints and the points they tracked.
-  void keep_features(bool keep) { keep_features_ = keep; }
+  // Every processed frame's TrackedFrame then carries its FrameView; `with_positions`: also the
+  // positions of the points it tracked (looked up under the map's shared lock).
+  void keep_views(bool with_positions) {
+    keep_views_ = true;
+    view_positions_ = with_positions;
+  }
 
  private:
   std::size_t erase_late_dynamic(const PreparedFrame& frame);
   void place(const TrackResult& result, const Timestamp& stamp);
-  static void keep_tracked_points(const TrackResult& result, FrameFeatures& features);
+  void complete_view(const TrackResult& result, FrameView& view);
   static void record_times(const TrackTimes& times, FrameRecord& record);
   static void record_relocalisation(const RelocalisationAttempt& attempt, FrameRecord& record);
 
@@ -68,7 +72,8 @@ class TrackingStage {
   std::map<std::size_t, std::pair<std::size_t, Id>> keyframe_of_frame_;  // frame index -> (map, keyframe)
   std::vector<FramePlacement> placements_;
   std::size_t losses_ = 0;
-  bool keep_features_ = false;
+  bool keep_views_ = false;
+  bool view_positions_ = false;
 };
 
 }  // namespace sp

@@ -13,6 +13,8 @@ stillpoint_add_test(io trajectory_test SOURCES io/trajectory_test.cpp
   DEPS stillpoint::io stillpoint_test_support)
 stillpoint_add_test(io feature_log_test SOURCES io/feature_log_test.cpp
   DEPS stillpoint::io stillpoint_test_support nlohmann_json::nlohmann_json)
+stillpoint_add_test(io frame_stream_test SOURCES io/frame_stream_test.cpp
+  DEPS stillpoint::io stillpoint_test_support nlohmann_json::nlohmann_json)
 stillpoint_add_test(system config_test SOURCES system/config_test.cpp
   DEPS stillpoint::system stillpoint_test_support opencv_imgcodecs)
 

@@ -25,7 +25,7 @@ std::vector<nlohmann::json> read_lines(const std::filesystem::path& file) {
 TEST(FeatureLog, WritesAVersionedHeaderThenOneLinePerFrame) {
   TempDir dir;
   const auto file = dir / "features.jsonl";
-  FrameFeatures frame;
+  FrameView frame;
   frame.index = 7;
   frame.stamp = Timestamp::from_nanoseconds(1'305'031'229'528'748'000);
   frame.map = 1;
