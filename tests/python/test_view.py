@@ -197,3 +197,78 @@ def test_serve_starts_the_web_viewer_on_localhost_and_stops_on_ctrl_c(masked_run
         server.send_signal(signal.SIGINT)
         out, err = server.communicate(timeout=30)
     assert server.returncode == 0, out + err
+
+
+def stream_run(binary: Path, dataset: Path, out: Path, socket_path: Path) -> dict:
+    """A threaded (not --sequential) masked run streaming to `socket_path`; its run.json."""
+    settings = ["dynamic.enabled=true", "dynamic.source=folder", f"dynamic.mask_folder={dataset / 'mask'}"]
+    command = [str(binary), "--config", str(dataset / "camera.yaml"), "--dataset", str(dataset)]
+    command += ["--out", str(out), "--stream", str(socket_path), *[a for s in settings for a in ("--set", s)]]
+    result = subprocess.run(command, capture_output=True, text=True, check=False, cwd=ROOT)
+    assert result.returncode == 0, result.stderr[-3000:]
+    return json.loads((out / "run.json").read_text())
+
+
+def test_a_live_viewer_that_keeps_up_receives_every_frame(binary, masked_run, tmp_path):
+    dataset, _ = masked_run
+    socket_path, rrd = tmp_path / "live.sock", tmp_path / "live.rrd"
+    stillpoint = Path(sys.executable).with_name("stillpoint")
+    viewer = subprocess.Popen(
+        [str(stillpoint), "view", "--live", str(socket_path), "--save", str(rrd)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=ROOT,
+    )
+    try:
+        assert viewer.stdout.readline().startswith(f"listening on {socket_path}")
+        run = stream_run(binary, dataset, tmp_path / "run", socket_path)
+        out, err = viewer.communicate(timeout=120)  # the end record ends it
+    finally:
+        viewer.kill()
+    assert viewer.returncode == 0, err
+    assert run["summary"]["stream"] == {"socket": str(socket_path), "sent": FRAMES + 1, "dropped": 0}
+    assert f"the run ended: {FRAMES} frames received, 0 missing, 0 dropped by the sender" in out
+    rows = entity_rows(rrd)
+    assert logged(rows, "/world/camera", "Transform3D:translation") == run["summary"]["tracked"]
+    assert logged(rows, "/world/camera/image/keypoints", "Points2D:positions") == FRAMES
+    assert logged(rows, "/world/camera/image/mask", "SegmentationImage:buffer") > 0  # people in view
+    keyframes = [name for name in rows if name.startswith("/world/keyframes/")]
+    assert len(keyframes) == run["summary"]["keyframes"]
+    assert not socket_path.exists()
+
+
+def test_a_receiver_that_stops_reading_or_is_absent_loses_records_but_not_the_run(
+    binary, masked_run, tmp_path
+):
+    import socket as sockets
+
+    dataset, _ = masked_run
+    idle = sockets.socket(sockets.AF_UNIX, sockets.SOCK_DGRAM)
+    idle.bind(str(tmp_path / "idle.sock"))  # bound, never read: its queue fills, then records drop
+    try:
+        run = stream_run(binary, dataset, tmp_path / "idle", tmp_path / "idle.sock")
+    finally:
+        idle.close()
+    stream = run["summary"]["stream"]
+    assert stream["dropped"] > 0 and stream["sent"] > 0 and stream["sent"] + stream["dropped"] == FRAMES + 1
+    assert run["summary"]["tracked"] == FRAMES and run["complete"] is True
+    absent = stream_run(binary, dataset, tmp_path / "absent", tmp_path / "nobody.sock")["summary"]["stream"]
+    assert absent == {"socket": str(tmp_path / "nobody.sock"), "sent": 0, "dropped": FRAMES + 1}
+
+
+def test_stream_masks_come_back_from_their_row_runs_and_other_versions_are_refused(tmp_path):
+    import socket as sockets
+
+    from stillpoint.view.live import bind_socket, mask_from_runs, records
+
+    mask = mask_from_runs([8, 3], [1, 2, 3, 2, 7, 1])
+    assert mask.shape == (3, 8) and mask.sum() == 4 and mask[1, 2:5].all() and mask[2, 7] == 1
+    receiver = bind_socket(tmp_path / "v.sock")
+    sender = sockets.socket(sockets.AF_UNIX, sockets.SOCK_DGRAM)
+    sender.sendto(b'{"format": "stillpoint-stream", "version": 9, "type": "frame"}', str(tmp_path / "v.sock"))
+    with pytest.raises(StillpointError, match="version 9"):
+        next(records(receiver))
+    (tmp_path / "file").write_text("not a socket")
+    with pytest.raises(StillpointError, match="is not a socket"):
+        bind_socket(tmp_path / "file")

@@ -4,7 +4,6 @@ finished run in rerun (tools/stillpoint/view/recording.py lists what is shown)."
 from __future__ import annotations
 
 import argparse
-import os
 import signal
 import threading
 from collections.abc import Sequence
@@ -12,7 +11,7 @@ from pathlib import Path
 
 from stillpoint.core.corrections import CORRECTIONS
 from stillpoint.errors import StillpointError
-from stillpoint.view.recording import ViewRequest, ViewSummary, build_recording, new_stream, save_recording
+from stillpoint.view.recording import RecordingSink, ViewRequest, ViewSummary, build_recording
 
 DEFAULT_WEB_PORT = 9090
 DEFAULT_GRPC_PORT = 9876
@@ -30,7 +29,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "relocalisations, loops). Without --save or --serve it opens rerun's native viewer, which "
         "needs a display.",
     )
-    parser.add_argument("run", type=Path, help="the --out folder of a stillpoint-slam run")
+    parser.add_argument(
+        "run", type=Path, nargs="?", help="the --out folder of a finished stillpoint-slam run"
+    )
+    parser.add_argument(
+        "--live",
+        type=Path,
+        metavar="SOCKET",
+        help="instead of a finished run: bind this Unix socket and show the records of "
+        "`stillpoint-slam ... --stream SOCKET` as they come (start the viewer first)",
+    )
     parser.add_argument("--dataset", type=Path, help="the run's dataset folder: its images and ground truth")
     parser.add_argument(
         "--reference", type=Path, help="ground truth (default: the dataset's, when it has one)"
@@ -84,41 +92,62 @@ def _wait_for_interrupt() -> None:
     stop.wait()
 
 
-def serve(request: ViewRequest, web_port: int, grpc_port: int) -> int:
-    import rerun as rr
+def sink_from_args(args: argparse.Namespace, name: str) -> RecordingSink:
+    return RecordingSink(name, args.save, (args.web_port, args.grpc_port) if args.serve else None)
 
-    stream = new_stream(str(request.run))
+
+def finished(args: argparse.Namespace) -> int:
+    request = request_from_args(args)
+    sink = sink_from_args(args, str(request.run))
     try:
-        uri = stream.serve_grpc(grpc_port=grpc_port)
-        rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=uri)
-    except RuntimeError as error:
-        raise StillpointError(f"cannot serve the viewer on ports {web_port}/{grpc_port}: {error}") from None
-    summary = build_recording(request, stream)
-    stream.flush()
+        summary = build_recording(request, sink.stream)
+    except BaseException:
+        sink.abort()
+        raise
+    sink.close()
+    if args.save is not None:
+        print(f"{args.save}: {describe(summary)}")
+        return 0
+    if sink.url is None:
+        print(f"sent to the rerun viewer: {describe(summary)}")
+        return 0
     print(f"serving {describe(summary)}")
-    print(f"open http://127.0.0.1:{web_port}/?url={uri} (Ctrl-C stops)", flush=True)
+    print(f"open {sink.url} (Ctrl-C stops)", flush=True)
     _wait_for_interrupt()
     return 0
 
 
-def view(args: argparse.Namespace) -> int:
-    request = request_from_args(args)
-    if args.save is not None:
-        summary = save_recording(request, args.save)
-        print(f"{args.save}: {describe(summary)}")
-        return 0
-    if args.serve:
-        return serve(request, args.web_port, args.grpc_port)
-    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise StillpointError(
-            "no display here: use --save FILE.rrd (open it with `rerun FILE.rrd`) or --serve"
+def live(args: argparse.Namespace) -> int:
+    from stillpoint.view.live import receive
+
+    sink = sink_from_args(args, f"live {args.live}")
+    if sink.url is not None:
+        print(f"open {sink.url}", flush=True)
+
+    def bound() -> None:
+        print(
+            f"listening on {args.live}: run stillpoint-slam ... --stream {args.live} (Ctrl-C stops)",
+            flush=True,
         )
-    stream = new_stream(str(request.run))
-    stream.spawn()
-    summary = build_recording(request, stream)
-    stream.flush()
-    print(f"sent to the rerun viewer: {describe(summary)}")
+
+    try:
+        counts = receive(args.live, sink.stream, on_bound=bound)
+    except BaseException:
+        sink.abort()
+        raise
+    sink.close()
+    ending = "the run ended" if counts.ended else "stopped before the run's end record"
+    dropped = "" if counts.sender_dropped is None else f", {counts.sender_dropped} dropped by the sender"
+    print(f"{ending}: {counts.frames} frames received, {counts.frames_missing} missing{dropped}", flush=True)
+    if sink.url is not None:
+        _wait_for_interrupt()
     return 0
+
+
+def view(args: argparse.Namespace) -> int:
+    if (args.run is None) == (args.live is None):
+        raise StillpointError("give either a finished run's folder or --live SOCKET")
+    return live(args) if args.live is not None else finished(args)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

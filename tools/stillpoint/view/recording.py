@@ -341,21 +341,58 @@ def new_stream(name: str):
     return _rr().RecordingStream(APPLICATION_ID, recording_id=name)
 
 
+class RecordingSink:
+    """Where a recording goes: an .rrd file (written as FILE.rrd.partial and renamed when complete,
+    removed on failure), rerun's web viewer on 127.0.0.1 (`serve`: web and gRPC ports), or a
+    native viewer it spawns (needs a display)."""
+
+    def __init__(self, name: str, save: Path | None = None, serve: tuple[int, int] | None = None):
+        import os
+
+        rr = _rr()
+        self.stream, self.save, self.partial, self.url = new_stream(name), save, None, None
+        if save is not None:
+            if save.suffix != ".rrd":
+                raise StillpointError(f"{save}: the recording file must end in .rrd")
+            save.parent.mkdir(parents=True, exist_ok=True)
+            self.partial = save.with_name(save.name + ".partial")
+            self.stream.save(self.partial)
+        elif serve is not None:
+            web_port, grpc_port = serve
+            try:
+                uri = self.stream.serve_grpc(grpc_port=grpc_port)
+                rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=uri)
+            except RuntimeError as error:
+                raise StillpointError(
+                    f"cannot serve the viewer on ports {web_port}/{grpc_port}: {error}"
+                ) from None
+            self.url = f"http://127.0.0.1:{web_port}/?url={uri}"
+        else:
+            if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+                raise StillpointError(
+                    "no display here: use --save FILE.rrd (open it with `rerun FILE.rrd`) or --serve"
+                )
+            self.stream.spawn()
+
+    def close(self) -> None:
+        self.stream.flush()
+        if self.partial is not None:
+            self.stream.disconnect()
+            self.partial.replace(self.save)
+
+    def abort(self) -> None:
+        if self.partial is not None:
+            self.stream.disconnect()
+            self.partial.unlink(missing_ok=True)
+
+
 def save_recording(request: ViewRequest, out: Path) -> ViewSummary:
     """Writes the recording to `out` (.rrd), replacing it only once it is complete."""
-    if out.suffix != ".rrd":
-        raise StillpointError(f"{out}: the recording file must end in .rrd")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    partial = out.with_name(out.name + ".partial")
-    stream = new_stream(str(request.run))
-    stream.save(partial)
+    sink = RecordingSink(str(request.run), save=out)
     try:
-        summary = build_recording(request, stream)
-        stream.flush()
-        stream.disconnect()
+        summary = build_recording(request, sink.stream)
     except BaseException:
-        stream.disconnect()
-        partial.unlink(missing_ok=True)
+        sink.abort()
         raise
-    partial.replace(out)
+    sink.close()
     return summary
