@@ -89,7 +89,7 @@ def test_the_recording_holds_the_run_as_run_json_counts_it(masked_run, tmp_path)
     keyframe_entities = [name for name in rows if name.startswith("/world/keyframes/")]
     assert len(keyframe_entities) == record["summary"]["keyframes"] == summary.keyframes
     assert logged(rows, "/world/camera/image", "EncodedImage:blob") == FRAMES
-    assert logged(rows, "/world/camera/image/mask", "SegmentationImage:buffer") == FRAMES
+    assert logged(rows, "/world/camera/image/mask", "EncodedImage:blob") == FRAMES
     assert logged(rows, "/world/camera/image/keypoints", "Points2D:positions") == FRAMES
     assert logged(rows, "/series/tracking/inliers", "Scalars:scalars") == FRAMES
     assert "/world/reference" in rows and "/world/map" in rows and "/world/estimate/main" in rows
@@ -232,7 +232,7 @@ def test_a_live_viewer_that_keeps_up_receives_every_frame(binary, masked_run, tm
     rows = entity_rows(rrd)
     assert logged(rows, "/world/camera", "Transform3D:translation") == run["summary"]["tracked"]
     assert logged(rows, "/world/camera/image/keypoints", "Points2D:positions") == FRAMES
-    assert logged(rows, "/world/camera/image/mask", "SegmentationImage:buffer") > 0  # people in view
+    assert logged(rows, "/world/camera/image/mask", "EncodedImage:blob") > 0  # people in view
     keyframes = [name for name in rows if name.startswith("/world/keyframes/")]
     assert len(keyframes) == run["summary"]["keyframes"]
     assert not socket_path.exists()
@@ -263,7 +263,7 @@ def test_stream_masks_come_back_from_their_row_runs_and_other_versions_are_refus
     from stillpoint.view.live import bind_socket, mask_from_runs, records
 
     mask = mask_from_runs([8, 3], [1, 2, 3, 2, 7, 1])
-    assert mask.shape == (3, 8) and mask.sum() == 4 and mask[1, 2:5].all() and mask[2, 7] == 1
+    assert mask.shape == (3, 8) and mask.sum() == 4 and mask[1, 2:5].all() and mask[2, 7]
     receiver = bind_socket(tmp_path / "v.sock")
     sender = sockets.socket(sockets.AF_UNIX, sockets.SOCK_DGRAM)
     sender.sendto(b'{"format": "stillpoint-stream", "version": 9, "type": "frame"}', str(tmp_path / "v.sock"))

@@ -11,7 +11,13 @@ from pathlib import Path
 
 from stillpoint.core.corrections import CORRECTIONS
 from stillpoint.errors import StillpointError
-from stillpoint.view.recording import RecordingSink, ViewRequest, ViewSummary, build_recording
+from stillpoint.view.recording import (
+    DEFAULT_JPEG_QUALITY,
+    RecordingSink,
+    ViewRequest,
+    ViewSummary,
+    build_recording,
+)
 
 DEFAULT_WEB_PORT = 9090
 DEFAULT_GRPC_PORT = 9876
@@ -50,6 +56,16 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="correct the reference first, as in `stillpoint eval` (bonn: Bonn marker -> camera)",
     )
     parser.add_argument("--image-every", type=int, default=1, help="log every Nth frame's image (1: all)")
+    images = parser.add_mutually_exclusive_group()
+    images.add_argument(
+        "--jpeg-quality",
+        type=int,
+        default=DEFAULT_JPEG_QUALITY,
+        help=f"images that are not JPEG are stored as JPEG of this quality ({DEFAULT_JPEG_QUALITY})",
+    )
+    images.add_argument(
+        "--lossless-images", action="store_true", help="store the dataset's image files as they are"
+    )
     output = parser.add_mutually_exclusive_group()
     output.add_argument("--save", type=Path, metavar="FILE.rrd", help="write the recording to this file")
     output.add_argument(
@@ -67,7 +83,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def request_from_args(args: argparse.Namespace) -> ViewRequest:
-    return ViewRequest(args.run, args.dataset, args.reference, args.reference_correction, args.image_every)
+    quality = None if args.lossless_images else args.jpeg_quality
+    return ViewRequest(
+        args.run, args.dataset, args.reference, args.reference_correction, args.image_every, quality
+    )
 
 
 def describe(summary: ViewSummary) -> str:

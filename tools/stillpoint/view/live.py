@@ -27,12 +27,11 @@ from stillpoint.view.recording import (
     FRUSTUM_DEPTH_M,
     KEYFRAME_RGB,
     KEYPOINT_RADIUS_PX,
-    MASK_CLASS,
-    MASK_OPACITY,
     STATE_CODES,
     TRACKED_RGB,
     UNTRACKED_RGB,
     height_colours,
+    mask_overlay,
 )
 
 STREAM_FORMAT = "stillpoint-stream"
@@ -90,10 +89,10 @@ def records(receiver: socket.socket) -> Iterator[dict]:
 def mask_from_runs(size: list[int], runs: list[int]) -> np.ndarray:
     """The mask of a record's `mask_size` [width, height] and `mask_runs` [row, column, length]..."""
     width, height = int(size[0]), int(size[1])
-    mask = np.zeros((height, width), np.uint8)
+    mask = np.zeros((height, width), bool)
     flat = np.asarray(runs, int).reshape(-1, 3)
     for row, column, length in flat:
-        mask[row, column : column + length] = MASK_CLASS
+        mask[row, column : column + length] = True
     return mask
 
 
@@ -128,7 +127,7 @@ class LiveLogger:
         self.keypoints(record)
         if record.get("mask_runs"):
             mask = mask_from_runs(record["mask_size"], record["mask_runs"])
-            self.log("world/camera/image/mask", rr.SegmentationImage(mask, opacity=MASK_OPACITY))
+            self.log("world/camera/image/mask", mask_overlay(rr, mask))
         self.tracked_points(record)
         if record.get("keyframe", -1) >= 0 and pose is not None:
             entity = f"world/keyframes/{record['map']}_{record['keyframe']}"

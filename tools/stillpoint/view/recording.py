@@ -32,8 +32,7 @@ from stillpoint.view.run_data import FrameFeatures, RunData, load_run
 
 APPLICATION_ID = "stillpoint"
 STAMP_MATCH_S = 1e-3  # a dataset image belongs to a run frame when their stamps differ by less
-MASK_CLASS = 1  # SegmentationImage class of masked (dynamic) pixels
-MASK_OPACITY = 0.45
+MASK_RGBA = (255, 40, 200, 110)  # the overlay of masked (dynamic) pixels; the rest transparent
 TRACKED_RGB = (40, 220, 60)
 UNTRACKED_RGB = (255, 150, 0)
 ESTIMATE_RGB = (30, 120, 255)
@@ -42,6 +41,7 @@ REFERENCE_RGB = (120, 120, 120)
 KEYFRAME_RGB = (255, 60, 60)
 FRUSTUM_DEPTH_M = 0.1  # how far keyframe and camera frusta reach [m]
 KEYPOINT_RADIUS_PX = 2.0
+DEFAULT_JPEG_QUALITY = 90
 STATE_CODES = {"NOT_INITIALIZED": 0, "OK": 1, "RECENTLY_LOST": 2, "LOST": 3}
 SERIES = {  # run.json frame field path -> series entity
     ("matches",): "series/tracking/matches",
@@ -61,6 +61,7 @@ class ViewRequest:
     reference: Path | None = None
     reference_correction: str = "none"
     image_every: int = 1  # log every Nth frame's image (1: all)
+    jpeg_quality: int | None = DEFAULT_JPEG_QUALITY  # None: the dataset's image files as they are
 
 
 @dataclass
@@ -98,6 +99,18 @@ def height_colours(points: np.ndarray) -> np.ndarray:
     low, high = np.percentile(height, [2, 98])
     t = np.clip((height - low) / max(high - low, 1e-9), 0.0, 1.0)
     return np.stack([255 * t, 80 + 100 * (1 - np.abs(2 * t - 1)), 255 * (1 - t)], axis=1).astype(np.uint8)
+
+
+def mask_overlay(rr, mask: np.ndarray):
+    """A boolean mask as a PNG overlay (a raw per-pixel image costs ~100x more in the recording)."""
+    import cv2
+
+    rgba = np.zeros((*mask.shape, 4), np.uint8)
+    rgba[mask] = MASK_RGBA[2::-1] + MASK_RGBA[3:]  # OpenCV writes BGRA
+    ok, png = cv2.imencode(".png", rgba)
+    if not ok:
+        raise StillpointError("could not encode a mask overlay")
+    return rr.EncodedImage(contents=png.tobytes(), media_type="image/png")
 
 
 def reference_in_slam_frame(
@@ -142,8 +155,8 @@ def _images_by_frame(run: RunData, dataset: Path) -> dict[int, Path]:
 class RecordingBuilder:
     """Logs one run into a rerun RecordingStream (see the module docstring for the entities)."""
 
-    def __init__(self, rr, stream, run: RunData):
-        self.rr, self.stream, self.run = rr, stream, run
+    def __init__(self, rr, stream, run: RunData, jpeg_quality: int | None = DEFAULT_JPEG_QUALITY):
+        self.rr, self.stream, self.run, self.jpeg_quality = rr, stream, run, jpeg_quality
         self.counts = {"images": 0, "masks": 0, "features": 0}
 
     def log(self, entity: str, archetype, static: bool = False) -> None:
@@ -213,7 +226,7 @@ class RecordingBuilder:
         if not image.is_file():
             warn(f"{image}: missing; frame {frame['index']} is shown without its image")
             return
-        self.log("world/camera/image", self.rr.EncodedImage(path=image))
+        self.log("world/camera/image", self.encoded_image(image))
         self.counts["images"] += 1
         mask = self.run.masks / f"{image.stem}.png" if self.run.masks else None
         if mask is not None and mask.is_file():
@@ -222,9 +235,23 @@ class RecordingBuilder:
             pixels = cv2.imread(str(mask), cv2.IMREAD_GRAYSCALE)
             if pixels is None:
                 raise StillpointError(f"{mask}: not a readable mask image")
-            classes = (pixels > 0).astype(np.uint8) * MASK_CLASS
-            self.log("world/camera/image/mask", self.rr.SegmentationImage(classes, opacity=MASK_OPACITY))
+            self.log("world/camera/image/mask", mask_overlay(self.rr, pixels > 0))
             self.counts["masks"] += 1
+
+    def encoded_image(self, image: Path):
+        """The dataset's file as it is (lossless, or already JPEG), else re-encoded as JPEG: noisy
+        PNGs are ~10x larger, and the recording holds every frame."""
+        if self.jpeg_quality is None or image.suffix.lower() in (".jpg", ".jpeg"):
+            return self.rr.EncodedImage(path=image)
+        import cv2
+
+        pixels = cv2.imread(str(image), cv2.IMREAD_UNCHANGED)
+        if pixels is None:
+            raise StillpointError(f"{image}: not a readable image")
+        ok, jpeg = cv2.imencode(".jpg", pixels, [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
+        if not ok:
+            raise StillpointError(f"{image}: could not be encoded as JPEG")
+        return self.rr.EncodedImage(contents=jpeg.tobytes(), media_type="image/jpeg")
 
     def features(self, frame: dict, features: FrameFeatures | None) -> None:
         if features is None:
@@ -309,7 +336,9 @@ def build_recording(request: ViewRequest, stream) -> ViewSummary:
     if images and run.camera.sensor == "stereo" and not run.camera.rectified:
         warn("raw (unrectified) stereo: the keypoints and masks are in rectified pixels; images are left out")
         images = {}
-    builder = RecordingBuilder(rr, stream, run)
+    if request.jpeg_quality is not None and not 1 <= request.jpeg_quality <= 100:
+        raise StillpointError(f"--jpeg-quality must be 1..100 (got {request.jpeg_quality})")
+    builder = RecordingBuilder(rr, stream, run, request.jpeg_quality)
     builder.static_scene(reference)
     keyframes = builder.keyframes()
     poses = _poses_by_stamp(run)
