@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 from pathlib import Path
 
@@ -309,3 +310,75 @@ def test_an_existing_output_is_replaced_only_when_asked(tmp_path, capsys):
     assert cli.main([*arguments, "--force"]) == 0  # replaced whole: no old file survives
     assert not (out / "stale.txt").exists() and len(list((out / "rgb").glob("*.png"))) == 2
     assert "enabled: false" in (out / "camera.yaml").read_text()  # says what it does about masking
+
+
+def cast_scene(name: str):
+    from stillpoint.sim.generate import SCENARIOS, scenario_scene
+
+    return scenario_scene(load_scene(), SCENARIOS[name])
+
+
+def labels(name: str, frames: int = 300) -> dict[int, list[int]]:
+    from stillpoint.sim.generate import instance_labels
+
+    record = instance_labels(cast_scene(name), SimRequest(Path("unused"), name, "tum", frames=frames))
+    return {instance["id"]: instance["moving"] for instance in record["instances"]}
+
+
+def test_static_people_are_labelled_static_and_the_late_walker_from_when_he_walks():
+    moving = labels("static_people")
+    assert not any(moving[1]) and not any(moving[2])  # standing / sitting, shifting 2-3 cm
+    walker = moving[3]  # idle until 5 s: frame 150 at 30 Hz
+    assert not any(walker[:150]) and all(walker[151:250])
+
+
+def test_a_pushed_box_moves_while_pushed_and_rests_after_and_a_carried_box_moves_with_its_carrier():
+    moving = labels("pushed_object")
+    pushed = moving[3]  # from 2 s, 2.2 m at 0.5 m/s: frames 60..192
+    assert not any(pushed[:60]) and all(pushed[61:192]) and not any(pushed[193:])
+    assert all(moving[1][61:192])  # its pusher walks with it ...
+    assert any(moving[1][193:])  # ... and walks on after leaving it
+    assert moving[4] == moving[2]  # the carried box moves exactly when its carrier does
+
+
+def test_object_masks_hold_the_boxes_and_people_masks_only_the_people():
+    scene = cast_scene("pushed_object")
+    renderer = Renderer(scene, SMALL)
+    path = CameraPath(scene.route)
+    people, boxes = len(scene.agents), len(scene.movers)
+    seen = set()
+    for t in (1.0, 3.3, 5.0):
+        pose = path.pose(t)
+        rendering = renderer.render(pose, t, agents=True)
+        without = renderer.render(pose, t, agents=False)
+        in_front = rendering.depth < without.depth - 1e-6
+        assert np.array_equal(rendering.instance > 0, in_front)  # people and boxes, exactly
+        seen |= set(np.unique(rendering.instance).tolist())
+    assert seen == set(range(people + boxes + 1))  # 0, both people, both boxes
+
+
+def test_a_scenario_whose_cast_the_scene_lacks_is_named(tmp_path):
+    scene_file = tmp_path / "scene.yaml"
+    data = yaml.safe_load(DEFAULT_SCENE.read_text())
+    del data["casts"]
+    scene_file.write_text(yaml.safe_dump(data))
+    with pytest.raises(StillpointError, match="needs the cast 'pushed_object'"):
+        generate(SimRequest(tmp_path / "out", "pushed_object", "tum", frames=2, scene=scene_file))
+    data["casts"] = {
+        "x": {"agents": [], "movers": [{"size": [1, 1, 1], "texture": "coins", "height": 1, "carried_by": 3}]}
+    }
+    scene_file.write_text(yaml.safe_dump(data))
+    with pytest.raises(StillpointError, match="carried_by: expected an agent index below 0"):
+        load_scene(scene_file)
+
+
+@pytest.mark.slow
+def test_the_new_scenarios_write_instances_and_object_masks(tmp_path):
+    out = tmp_path / "pushed"
+    record = generate(SimRequest(out, "pushed_object", "tum", frames=4, stereo=True, jobs=1))
+    assert record["people"] == 2 and record["objects"] == 2
+    instances = json.loads((out / "instances.json").read_text())
+    assert [i["class"] for i in instances["instances"]] == ["person", "person", "box", "box"]
+    assert len(list((out / "object_mask").glob("*.png"))) == 4 and (out / "right").is_dir()
+    ideal = generate(SimRequest(tmp_path / "ideal", "ideal", "tum", frames=2, jobs=1))
+    assert "objects" not in ideal and not (tmp_path / "ideal" / "instances.json").exists()

@@ -16,14 +16,15 @@ from pathlib import Path
 from stillpoint.sim.render import CAMERAS
 from stillpoint.sim.scene import DEFAULT_SCENE
 
-SCENARIO_NAMES = ("ideal", "low_light", "low_texture", "dynamic")
+SCENARIO_NAMES = ("ideal", "low_light", "low_texture", "dynamic", "static_people", "pushed_object")
 ACTIONS = ("augment", "measure", "sheet")
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "sim",
-        help="simulated sequences with exact ground truth (ideal, low_light, low_texture, dynamic)",
+        help="simulated sequences with exact ground truth (ideal, low_light, low_texture, dynamic, "
+        "static_people, pushed_object)",
         add_help=False,
         description=__doc__,
     )

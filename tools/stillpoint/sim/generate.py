@@ -4,9 +4,11 @@ RGB-D output uses the TUM layout (rgb/, depth/ 16-bit with 5000 units per metre,
 depth.txt, groundtruth.txt); stereo output uses Stillpoint's own layout (left/, right/,
 frames.txt, dataset.yaml, groundtruth.txt; see docs/formats.md); monocular output (--monocular)
 also uses it, with rgb/ and a `timestamp image` frames.txt (depth/ is still written, as ground
-truth, but not listed). All add mask/ (per-frame
-instance masks of the people: 0 = static, k = person k), camera.yaml (a stillpoint-slam config for
-the camera) and sim.json (how the sequence was made). Output is deterministic for a seed: each
+truth, but not listed). All add mask/ (per-frame instance masks of the people: 0 = static,
+k = person k), camera.yaml (a stillpoint-slam config for the camera) and sim.json (how the
+sequence was made); scenarios with people add instances.json (per instance id: person or box, and
+per frame whether it moves), and those with moving boxes object_mask/ (k = A + j for box j of a
+scene with A people), which a person masker does not see. Output is deterministic for a seed: each
 frame's noise comes from its own generator seeded by (seed, frame index), so frames can be
 rendered in parallel and still come out identical.
 """
@@ -15,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 import hashlib
 import json
 import multiprocessing
@@ -30,7 +33,7 @@ import numpy as np
 from stillpoint.errors import StillpointError
 from stillpoint.io.atomic import atomic_directory, refuse_to_replace
 from stillpoint.io.camera_configs import dynamic_section, place_section
-from stillpoint.sim.motion import CameraPath
+from stillpoint.sim.motion import CameraPath, is_moving, mover_position, person_position
 from stillpoint.sim.render import CAMERAS, CameraModel, Renderer
 from stillpoint.sim.scene import DEFAULT_SCENE, Scene, Surface, load_scene
 
@@ -54,6 +57,7 @@ class Scenario:
     props: bool = True
     plain_surfaces: bool = False
     noise_sigma: float | None = None  # None: the camera's
+    cast: str | None = None  # a cast of the scene's `casts` (None: its `agents`, the walkers)
 
 
 SCENARIOS = {
@@ -69,6 +73,18 @@ SCENARIOS = {
         "low_texture", "props removed, plain walls, floor and ceiling", props=False, plain_surfaces=True
     ),
     "dynamic": Scenario("dynamic", "the ideal room with people walking through the view", agents=True),
+    "static_people": Scenario(
+        "static_people",
+        "people standing and sitting still in view, shifting slightly; one starts walking half-way",
+        agents=True,
+        cast="static_people",
+    ),
+    "pushed_object": Scenario(
+        "pushed_object",
+        "a person pushes a textured box across the floor and leaves it; another carries a box",
+        agents=True,
+        cast="pushed_object",
+    ),
 }
 
 
@@ -95,10 +111,38 @@ class SimRequest:
 
 
 def scenario_scene(scene: Scene, scenario: Scenario) -> Scene:
+    if scenario.cast is not None:
+        if scenario.cast not in scene.casts:
+            known = ", ".join(scene.casts) or "none"
+            raise StillpointError(
+                f"{scene.source}: scenario '{scenario.name}' needs the cast '{scenario.cast}' under `casts:` "
+                f"(the scene has: {known})"
+            )
+        cast = scene.casts[scenario.cast]
+        scene = dataclasses.replace(scene, agents=cast.agents, movers=cast.movers)
     if not scenario.plain_surfaces:
         return scene
     plain = Surface("plain", 1.0)
     return dataclasses.replace(scene, walls=[plain] * 4, floor=plain, ceiling=plain)
+
+
+def instance_labels(scene: Scene, request: SimRequest) -> dict:
+    """instances.json: every instance id of the masks (mask/: people, object_mask/: objects), what
+    it is, and per frame whether it moves (faster than motion.MOVING_SPEED_M_S), exactly."""
+    times = [float(stamp_text(i, request.fps)) for i in range(request.frames)]
+    instances = []
+    for index, agent in enumerate(scene.agents):
+        position = functools.partial(person_position, agent)
+        moving = [int(is_moving(position, t)) for t in times]
+        instances.append({"id": index + 1, "class": "person", "texture": agent.texture, "moving": moving})
+    for index, mover in enumerate(scene.movers):
+        position = functools.partial(mover_position, mover, agents=scene.agents)
+        moving = [int(is_moving(position, t)) for t in times]
+        carried = None if mover.carried_by is None else mover.carried_by + 1
+        instances.append(
+            {"id": len(scene.agents) + index + 1, "class": "box", "carried_by": carried, "moving": moving}
+        )
+    return {"format": "stillpoint-sim-instances", "version": 1, "fps": request.fps, "instances": instances}
 
 
 def stamp_text(index: int, fps: float) -> str:
@@ -162,7 +206,13 @@ class FrameWriter:
         primary = "left" if request.stereo else "rgb"
         cv2.imwrite(str(self.folder / primary / f"{name}.png"), colour_png(left.colour, sigma, rng))
         cv2.imwrite(str(self.folder / "depth" / f"{name}.png"), depth_png(depth, camera))
-        cv2.imwrite(str(self.folder / "mask" / f"{name}.png"), left.instance)
+        people = len(self.scene.agents)
+        cv2.imwrite(
+            str(self.folder / "mask" / f"{name}.png"), np.where(left.instance <= people, left.instance, 0)
+        )
+        if self.scene.movers:
+            objects = np.where(left.instance > people, left.instance, 0).astype(np.uint8)
+            cv2.imwrite(str(self.folder / "object_mask" / f"{name}.png"), objects)
         if request.stereo:
             right = self.renderer.render(pose, t, offset_x=camera.baseline, viewer=pose[:3, 3], **options)
             cv2.imwrite(str(self.folder / "right" / f"{name}.png"), colour_png(right.colour, sigma, rng))
@@ -284,6 +334,7 @@ def write_lists(folder: Path, request: SimRequest, path: CameraPath) -> None:
 def describe(request: SimRequest, scene: Scene) -> dict:
     """The sim.json record: everything the output depends on."""
     scenario = SCENARIOS[request.scenario]
+    cast = scenario_scene(scene, scenario) if scenario.agents else scene
     return {
         "generator": "stillpoint sim",
         "format_version": FORMAT_VERSION,
@@ -301,7 +352,9 @@ def describe(request: SimRequest, scene: Scene) -> dict:
         "sensor_noise": request.sensor_noise,
         "scene": str(request.scene),
         "scene_sha256": hashlib.sha256(Path(request.scene).read_bytes()).hexdigest(),
-        "people": len(scene.agents) if scenario.agents else 0,
+        "people": len(cast.agents) if scenario.agents else 0,
+        # only when there are any, so the records (and --reuse) of existing outputs stay valid
+        **({"objects": len(cast.movers)} if scenario.agents and cast.movers else {}),
     }
 
 
@@ -336,7 +389,12 @@ def generate(request: SimRequest, progress: Callable[[int], object] | None = Non
             (folder / sub).mkdir()
         (folder / "depth").mkdir()
         (folder / "mask").mkdir()
-        write_lists(folder, request, CameraPath(scenario_scene(scene, SCENARIOS[request.scenario]).route))
+        cast = scenario_scene(scene, SCENARIOS[request.scenario])
+        if cast.movers:
+            (folder / "object_mask").mkdir()
+        write_lists(folder, request, CameraPath(cast.route))
+        if SCENARIOS[request.scenario].agents:
+            (folder / "instances.json").write_text(json.dumps(instance_labels(cast, request)) + "\n")
         if jobs == 1:
             writer = FrameWriter(request, scene, folder)
             for index in range(request.frames):

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stillpoint.sim.scene import Agent, Route
+from stillpoint.sim.scene import Agent, Mover, Route
 
 SWAY_PERIOD_YAW_S = 4.0
 BOB_PERIOD_S = 2.2  # vertical bob of the camera (a rolling robot's or a carried camera's)
@@ -124,3 +124,44 @@ def agent_position(agent: Agent, t: float) -> tuple[float, float]:
             return (a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f)
         distance -= length
     return path[-1]
+
+
+FIDGET_PERIOD_S = 3.0  # a standing person's slow sideways shift
+MOVING_SPEED_M_S = 0.1  # faster than this: moving (a standing person shifting 3 cm peaks at 0.06 m/s)
+SPEED_STEP_S = 1e-3  # finite-difference step for the speed
+
+
+def _fidget(agent: Agent, t: float) -> float:
+    return agent.fidget_m * math.sin(2 * math.pi * t / FIDGET_PERIOD_S)
+
+
+def person_position(agent: Agent, t: float) -> tuple[float, float]:
+    """(x, y) of a person at time t: standing (fidgeting) at the path's start until `idle_until`,
+    then walking back and forth (agent_position, on its own clock from then)."""
+    if t < agent.idle_until or agent.speed == 0:
+        x, y = agent.path[0]
+        return (x + _fidget(agent, t), y)
+    return agent_position(agent, t - agent.idle_until)
+
+
+def mover_position(mover: Mover, t: float, agents: list[Agent]) -> tuple[float, float]:
+    """(x, y) of a moving box: with its carrier, or pushed once along its path and left there."""
+    if mover.carried_by is not None:
+        x, y = person_position(agents[mover.carried_by], t)
+        return (x + mover.offset[0], y + mover.offset[1])
+    path = mover.path
+    distance = max(t - mover.start, 0.0) * mover.speed
+    for a, b in zip(path, path[1:]):
+        length = math.dist(a, b)
+        if distance <= length:
+            f = 0.0 if length == 0 else distance / length
+            return (a[0] + (b[0] - a[0]) * f, a[1] + (b[1] - a[1]) * f)
+        distance -= length
+    return path[-1]
+
+
+def is_moving(position, t: float) -> bool:
+    """Whether `position(t)` -> (x, y) moves faster than MOVING_SPEED_M_S around t."""
+    before, after = position(max(t - SPEED_STEP_S, 0.0)), position(t + SPEED_STEP_S)
+    elapsed = t + SPEED_STEP_S - max(t - SPEED_STEP_S, 0.0)
+    return math.dist(before, after) / elapsed > MOVING_SPEED_M_S

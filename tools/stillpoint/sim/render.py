@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from stillpoint.sim.motion import agent_position
+from stillpoint.sim.motion import mover_position, person_position
 from stillpoint.sim.scene import Agent, Prop, Scene, Surface
 from stillpoint.sim.textures import load_texture, sample
 
@@ -50,7 +50,7 @@ CAMERAS = {
 class Rendering:
     colour: np.ndarray  # HxWx3 float32 in [0, 1], noise-free
     depth: np.ndarray  # HxW float64 [m] along the optical axis (inf where nothing was hit)
-    instance: np.ndarray  # HxW uint8: 0 static scene, k = agent k-1
+    instance: np.ndarray  # HxW uint8: 0 static scene, k <= A: agent k-1, A < k: mover k-A-1 (A agents)
 
 
 class Renderer:
@@ -218,9 +218,10 @@ class Renderer:
             depth, face = np.full(n, NO_HIT, np.float32), np.full(n, -1)
         else:
             depth, face = self._room(origin, rays)
-        owner = np.full(n, -1)  # -1: room, 0..P-1: props, P..: agents
+        owner = np.full(n, -1)  # -1: room, 0..P-1: props (static, then movers), P..: agents
         prop_faces = np.zeros(n, dtype=int)
-        scene_props = self.scene.props if props else []
+        static_props = self.scene.props if props else []
+        scene_props = [*static_props, *(self.moving_props(t) if agents else [])]
         for index, prop in enumerate(scene_props):
             candidates = self._rays_covering(self._box_corners(prop), rotation, origin)
             if candidates is None:
@@ -232,7 +233,7 @@ class Renderer:
         billboard_uv = {}
         if agents:
             for index, agent in enumerate(self.scene.agents):
-                frame = self._billboard_frame(agent, agent_position(agent, t), viewer)
+                frame = self._billboard_frame(agent, person_position(agent, t), viewer)
                 candidates = self._rays_covering(self._billboard_corners(agent, frame), rotation, origin)
                 if candidates is None:
                     continue
@@ -273,10 +274,21 @@ class Renderer:
         instance = np.zeros(n, np.uint8)
         agent_hit = owner >= len(scene_props)
         instance[agent_hit] = (owner[agent_hit] - len(scene_props) + 1).astype(np.uint8)
+        mover_hit = (owner >= len(static_props)) & ~agent_hit
+        first_mover_id = len(self.scene.agents) + 1
+        instance[mover_hit] = (owner[mover_hit] - len(static_props) + first_mover_id).astype(np.uint8)
         shape = (self.camera.height, self.camera.width)
         return Rendering(
             np.clip(colour, 0, 1).reshape(*shape, 3), depth.reshape(shape), instance.reshape(shape)
         )
+
+    def moving_props(self, t: float) -> list[Prop]:
+        """The scene's movers at time t, as boxes."""
+        boxes = []
+        for mover in self.scene.movers:
+            x, y = mover_position(mover, t, self.scene.agents)
+            boxes.append(Prop((x, y, mover.height), mover.size, mover.yaw, mover.surface))
+        return boxes
 
     def _shade_room(self, colour, chosen, face, points, distance, rays, lights_on, ambient):
         size = self.scene.room_size

@@ -48,6 +48,33 @@ class Agent:
     path: list[tuple[float, float]]
     pause: float  # [s]
     start: float  # [s] time offset along the walk
+    idle_until: float = 0.0  # [s] stands at the path's first point until then, then walks
+    fidget_m: float = 0.0  # [m] while standing: a slow sideways shift of this amplitude
+
+
+@dataclass
+class Mover:
+    """A box that is not a person (no COCO class a masker is told about): pushed along `path` at
+    `speed` from time `start` and left at the end, or, with `carried_by` (an agent's index in the
+    same cast), carried at `offset` (x, y) from that agent and `height` above the floor."""
+
+    size: tuple[float, float, float]  # [m] along the box's own x, y, z
+    yaw: float  # [deg] about z
+    surface: Surface
+    height: float  # [m] of the box's centre
+    path: list[tuple[float, float]]
+    speed: float = 0.0  # [m/s]
+    start: float = 0.0  # [s]
+    carried_by: int | None = None
+    offset: tuple[float, float] = (0.0, 0.0)
+
+
+@dataclass
+class Cast:
+    """Who is in the room in a scenario: people, and objects that move."""
+
+    agents: list[Agent]
+    movers: list[Mover] = field(default_factory=list)
 
 
 @dataclass
@@ -72,6 +99,8 @@ class Scene:
     agents: list[Agent]
     route: Route
     source: Path | None = field(default=None)
+    movers: list[Mover] = field(default_factory=list)
+    casts: dict[str, Cast] = field(default_factory=dict)  # scenario casts besides `agents` (walkers)
 
 
 class _Fields:
@@ -159,6 +188,59 @@ def _surface(data: Any, where: str, problems: list[str]) -> Surface:
     return surface
 
 
+def _agents(data: Any, where: str, problems: list[str]) -> list[Agent]:
+    agents = []
+    for i, item in enumerate(data or []):
+        fields = _Fields(item, f"{where}[{i}]", problems)
+        agent = Agent(
+            fields.texture(),
+            fields.number("width", minimum=0.05),
+            fields.number("bottom", minimum=0.0),
+            fields.number("top", minimum=0.1),
+            fields.number("speed", minimum=0.0),
+            fields.points("path", 1),
+            fields.number("pause", 0.0, minimum=0.0),
+            fields.number("start", 0.0),
+            fields.number("idle_until", 0.0, minimum=0.0),
+            fields.number("fidget_m", 0.0, minimum=0.0),
+        )
+        if agent.top <= agent.bottom:
+            problems.append(f"{where}[{i}]: top ({agent.top}) must be above bottom ({agent.bottom})")
+        if not agent.texture.startswith("person:"):
+            problems.append(f"{where}[{i}].texture: expected a person:<name> texture, got '{agent.texture}'")
+        fields.finish()
+        agents.append(agent)
+    return agents
+
+
+def _movers(data: Any, where: str, agent_count: int, problems: list[str]) -> list[Mover]:
+    movers = []
+    for i, item in enumerate(data or []):
+        fields = _Fields(item, f"{where}[{i}]", problems)
+        carried = fields.child("carried_by", -1)
+        if not isinstance(carried, int) or isinstance(carried, bool) or carried >= agent_count:
+            problems.append(
+                f"{where}[{i}].carried_by: expected an agent index below {agent_count}, got {carried!r}"
+            )
+            carried = -1
+        mover = Mover(
+            fields.vector("size", 3),
+            fields.number("yaw", 0.0),
+            Surface(fields.texture(), fields.number("scale", 1.0, minimum=0.01)),
+            fields.number("height", minimum=0.0),
+            fields.points("path", 1) if carried < 0 else [],
+            fields.number("speed", 0.0, minimum=0.0),
+            fields.number("start", 0.0, minimum=0.0),
+            None if carried < 0 else carried,
+            tuple(fields.vector("offset", 2, [0.0, 0.0])),
+        )
+        if mover.surface.texture.startswith("person:"):
+            problems.append(f"{where}[{i}].texture: a mover is an object, not a person texture")
+        fields.finish()
+        movers.append(mover)
+    return movers
+
+
 def parse_scene(data: Any, source: Path | None = None) -> Scene:
     problems: list[str] = []
     top = _Fields(data, "scene", problems)
@@ -191,25 +273,18 @@ def parse_scene(data: Any, source: Path | None = None) -> Scene:
         fields = _Fields(item, f"lights[{i}]", problems)
         lights.append(Light(fields.vector("position", 3), fields.number("intensity", 1.0, minimum=0.0)))
         fields.finish()
-    agents = []
-    for i, item in enumerate(top.child("agents", []) or []):
-        fields = _Fields(item, f"agents[{i}]", problems)
-        agent = Agent(
-            fields.texture(),
-            fields.number("width", minimum=0.05),
-            fields.number("bottom", minimum=0.0),
-            fields.number("top", minimum=0.1),
-            fields.number("speed", minimum=0.0),
-            fields.points("path", 1),
-            fields.number("pause", 0.0, minimum=0.0),
-            fields.number("start", 0.0),
-        )
-        if agent.top <= agent.bottom:
-            problems.append(f"agents[{i}]: top ({agent.top}) must be above bottom ({agent.bottom})")
-        if not agent.texture.startswith("person:"):
-            problems.append(f"agents[{i}].texture: expected a person:<name> texture, got '{agent.texture}'")
-        fields.finish()
-        agents.append(agent)
+    agents = _agents(top.child("agents", []), "agents", problems)
+    casts = {}
+    casts_data = top.child("casts", {}) or {}
+    if not isinstance(casts_data, dict):
+        problems.append("casts: expected a mapping of cast names to {agents, movers}")
+        casts_data = {}
+    for name, data in casts_data.items():
+        cast = _Fields(data, f"casts.{name}", problems)
+        cast_agents = _agents(cast.child("agents", []), f"casts.{name}.agents", problems)
+        movers = _movers(cast.child("movers", []), f"casts.{name}.movers", len(cast_agents), problems)
+        cast.finish()
+        casts[str(name)] = Cast(cast_agents, movers)
     route_fields = _Fields(top.child("route"), "route", problems)
     route = Route(
         route_fields.points("waypoints", 2),
@@ -225,7 +300,7 @@ def parse_scene(data: Any, source: Path | None = None) -> Scene:
     where = f"{source}: " if source else ""
     if problems:
         raise StillpointError(f"{where}{len(problems)} problem(s) in the scene:\n  " + "\n  ".join(problems))
-    return Scene(size, walls, floor, ceiling, props, lights, ambient, agents, route, source)
+    return Scene(size, walls, floor, ceiling, props, lights, ambient, agents, route, source, casts=casts)
 
 
 def load_scene(path: Path = DEFAULT_SCENE) -> Scene:
