@@ -47,6 +47,7 @@ struct DynamicOptions {
   MaskPropagation propagation = MaskPropagation::Dense;  // async: how an older mask reaches the frame
   int sequential_lag_frames = 4;                         // async in --sequential runs: frames a mask arrives late
   double async_margin_per_frame = 2.0;                   // async: an older mask grows this much per frame of age [px]
+  bool hold_late_points = false;  // async: a keyframe's new points wait for its own segmentation (off: measured mixed)
 
   template <class V>
   void visit(V& v) {
@@ -69,6 +70,9 @@ struct DynamicOptions {
           .range(0, 1000));
     v("async_margin_per_frame", async_margin_per_frame,
       Spec("async: an older mask grows by this many pixels per frame of its age").range(0.0, 50.0));
+    v("hold_late_points", hold_late_points,
+      Spec("async: tracking does not use the points of a keyframe made under a carried mask until its own "
+           "segmentation arrives (docs/BENCHMARKS.md: better on Bonn, worse on two other cells; off)"));
   }
   void check(Issues& issues, const std::string& prefix) const;
 };

@@ -88,6 +88,7 @@ bool Map::add_observation(Id point_id, Id keyframe_id, int keypoint) {
 std::size_t Map::mark_dynamic(Id keyframe_id, const cv::Mat& mask) {
   KeyFrame* k = keyframe(keyframe_id);
   if (!k || mask.empty()) return 0;
+  k->awaiting_mask = false;
   k->dynamic.assign(k->features.keypoints.size(), 0);
   std::size_t erased = 0;
   for (std::size_t i = 0; i < k->features.keypoints.size(); ++i) {
@@ -100,6 +101,24 @@ std::size_t Map::mark_dynamic(Id keyframe_id, const cv::Mat& mask) {
     }
   }
   return erased;
+}
+
+std::size_t Map::release_awaiting(std::size_t frame) {
+  std::size_t released = 0;
+  for (auto& [id, k] : keyframes_) {
+    if (k.awaiting_mask && k.frame_index < frame) {
+      k.awaiting_mask = false;
+      ++released;
+    }
+  }
+  return released;
+}
+
+bool Map::usable_for_tracking(Id point_id) const {
+  const MapPoint* p = point(point_id);
+  if (!p) return false;
+  const KeyFrame* first = keyframe(p->first_keyframe);
+  return !first || !first->awaiting_mask;
 }
 
 void Map::erase_point(Id point_id) {

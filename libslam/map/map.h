@@ -58,6 +58,11 @@ struct KeyFrame {
   // Per keypoint: 1 when a segmentation of this keyframe's own frame, arriving after the keyframe
   // was made (async masking), put it on a dynamic object. Such keypoints never observe a point.
   std::vector<unsigned char> dynamic;
+  // Made under a mask carried from an older frame (async masking) and its own segmentation has not
+  // arrived yet: the points it created may lie on a person who moved past the carried mask, so
+  // tracking does not use them (Map::usable_for_tracking) until mark_dynamic() has cleaned them or
+  // release_awaiting() says that segmentation will not come. Not saved in map files.
+  bool awaiting_mask = false;
   // Place recognition (with a vocabulary): the keyframe's words and its direct index. A keyframe
   // with words is in its map's keyframe database.
   BowVector bow;
@@ -84,6 +89,12 @@ class Map {
   // Marks the keyframe's keypoints inside `mask` (CV_8UC1, non-zero = dynamic, image pixels) as
   // dynamic and erases the points they observe; returns how many points were erased.
   std::size_t mark_dynamic(Id keyframe, const cv::Mat& mask);
+  // A segmentation of frame `frame` arrived: keyframes made before it that still await their own
+  // will not get it (the segmenter takes kept keyframes first, frames in order), so their points
+  // are used from now on. Returns how many keyframes were released.
+  std::size_t release_awaiting(std::size_t frame);
+  // False for a point created by a keyframe that awaits its own segmentation.
+  bool usable_for_tracking(Id point) const;
   void erase_point(Id point);
   void erase_keyframe(Id keyframe);  // reassigns its children in the spanning tree
   // Recomputes the covisibility edges of `keyframe` (both directions) and its parent.

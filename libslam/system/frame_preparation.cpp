@@ -25,7 +25,8 @@ FramePreparation::FramePreparation(const SlamConfig& config, const RunGeometry& 
       masker_(masker),
       poses_(poses),
       mask_folder_(std::move(mask_folder)),
-      depth_model_(DepthModel::from_rgbd(config.camera)) {
+      depth_model_(DepthModel::from_rgbd(config.camera)),
+      hold_late_points_(config.dynamic.hold_late_points) {
   if (geometry.rig) stereo_matcher_.emplace(stereo_options(config.camera), geometry.model.bf, extractor.scales());
 }
 
@@ -67,6 +68,8 @@ PreparedFrame FramePreparation::process(const Frame& frame) const {
   TrackingFrame& tracking = out.tracking;
   tracking.index = frame.index;
   tracking.stamp = frame.stamp;
+  tracking.mask_pending = hold_late_points_ && masker_ && record.mask_frame >= 0 &&
+                          static_cast<std::size_t>(record.mask_frame) < frame.index;
   const Stopwatch extract_time;
   tracking.features = extractor_.extract(grey, exclusion);
   const FeatureSet right_features = geometry_.rig ? extractor_.extract(right) : FeatureSet{};

@@ -48,6 +48,7 @@ class FramePreparation {
   std::filesystem::path mask_folder_;
   DepthModel depth_model_;
   std::optional<StereoMatcher> stereo_matcher_;
+  bool hold_late_points_;  // dynamic.hold_late_points
 };
 
 }  // namespace sp

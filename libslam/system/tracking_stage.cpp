@@ -26,6 +26,19 @@ std::size_t TrackingStage::erase_late_dynamic(const PreparedFrame& frame) {
   return atlas_.active().mark_dynamic(it->second.second, frame.late_mask);
 }
 
+// Keyframes whose own segmentation arrived (erase_late_dynamic) or will not arrive any more (a
+// newer frame's did) stop awaiting it.
+void TrackingStage::release_awaiting(const PreparedFrame& frame) {
+  if (frame.late_frame >= 0) awaiting_.erase(static_cast<std::size_t>(frame.late_frame));
+  const long newest = frame.record.mask_frame;
+  if (awaiting_.empty() || newest < 0 || *awaiting_.begin() >= static_cast<std::size_t>(newest)) return;
+  awaiting_.erase(awaiting_.begin(), awaiting_.lower_bound(static_cast<std::size_t>(newest)));
+  for (std::size_t m = 0; m < atlas_.size(); ++m) {
+    std::unique_lock lock(atlas_.map(m).mutex());
+    atlas_.map(m).release_awaiting(static_cast<std::size_t>(newest));
+  }
+}
+
 void TrackingStage::place(const TrackResult& result, const Timestamp& stamp) {
   FramePlacement placement;
   placement.stamp = stamp;
@@ -77,9 +90,11 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
   FrameRecord& record = out.record;
   record = frame.record;
   record.late_erased = erase_late_dynamic(frame);
+  release_awaiting(frame);
   const std::size_t index = frame.tracking.index;
   const Timestamp stamp = frame.tracking.stamp;
   frame.tracking.mapping_queue = mapping_queue;
+  const bool frame_mask_pending = frame.tracking.mask_pending;
   if (keep_views_) {
     out.view.emplace();
     out.view->index = index;
@@ -105,6 +120,7 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
   if (out.view) complete_view(result, *out.view);
   if (result.new_keyframe != kNoId) {
     keyframe_of_frame_[index] = {result.map, result.new_keyframe};
+    if (frame_mask_pending) awaiting_.insert(index);
     if (masker_) masker_->keep(index);
     out.keyframe = KeyframeJob{result.map, result.new_keyframe, index};
   }

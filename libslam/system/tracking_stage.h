@@ -7,6 +7,7 @@
 // segmentation erases its points on people).
 #include <map>
 #include <optional>
+#include <set>
 #include <vector>
 
 #include "dynamic/dynamic_masker.h"
@@ -60,6 +61,7 @@ class TrackingStage {
 
  private:
   std::size_t erase_late_dynamic(const PreparedFrame& frame);
+  void release_awaiting(const PreparedFrame& frame);
   void place(const TrackResult& result, const Timestamp& stamp);
   void complete_view(const TrackResult& result, FrameView& view);
   static void record_times(const TrackTimes& times, FrameRecord& record);
@@ -72,6 +74,7 @@ class TrackingStage {
   std::map<std::size_t, std::pair<std::size_t, Id>> keyframe_of_frame_;  // frame index -> (map, keyframe)
   std::vector<FramePlacement> placements_;
   std::size_t losses_ = 0;
+  std::set<std::size_t> awaiting_;  // frames of keyframes (any map) that await their own segmentation
   bool keep_views_ = false;
   bool view_positions_ = false;
 };

@@ -61,7 +61,7 @@ std::size_t Tracker::match_reference(TrackingFrame& frame, const Map& map, std::
   if (!reference) return 0;
   std::vector<bool> usable(reference->points.size(), false);
   for (std::size_t i = 0; i < reference->points.size(); ++i) {
-    usable[i] = reference->points[i] != kNoId && map.point(reference->points[i]) != nullptr;
+    usable[i] = reference->points[i] != kNoId && map.usable_for_tracking(reference->points[i]);
   }
   if (vocabulary_ && !reference->words.empty()) {
     ensure_words(frame);
@@ -122,6 +122,8 @@ std::set<Id> Tracker::local_keyframes(const Map& map, const std::vector<Id>& mat
 std::vector<Id> Tracker::local_points(const Map& map, const std::vector<Id>& matched, TrackTimes& times) const {
   const std::set<Id> keyframes = local_keyframes(map, matched);
   std::vector<Id> points = map.points_seen_by(keyframes);
+  points.erase(std::remove_if(points.begin(), points.end(), [&](Id id) { return !map.usable_for_tracking(id); }),
+               points.end());
   times.local_keyframes = keyframes.size();
   times.local_points = points.size();
   return points;
@@ -169,6 +171,7 @@ Id Tracker::make_keyframe(TrackingFrame& frame, Map& map, const SE3& T_cw, const
   keyframe.depth = frame.depth;
   keyframe.points.assign(frame.features.size(), kNoId);
   keyframe.parent = reference_;
+  keyframe.awaiting_mask = frame.mask_pending;
   ensure_words(frame);
   keyframe.bow = frame.bow;
   keyframe.words = frame.words;

@@ -16,6 +16,10 @@ struct TrackingFrame {
   FeatureSet features;
   DepthMeasurements depth;
   std::size_t mapping_queue = 0;  // keyframes waiting for local mapping when this frame arrived
+  // Its mask was carried from an older frame's segmentation (async) and dynamic.hold_late_points
+  // is on: people may have moved past the mask, so a keyframe made from it keeps its new points
+  // out of tracking until its own segmentation arrives (KeyFrame::awaiting_mask).
+  bool mask_pending = false;
   // Filled by Tracker when a keyframe or a relocalisation needs them (empty until then).
   BowVector bow;
   FeatureVector words;

@@ -348,6 +348,29 @@ def test_async_masks_stay_within_ten_percent_of_sync_on_the_same_frames(bonn_run
     assert lagged <= 1.1 * sync  # measured 0.0138 vs 0.0129 m (1.07x)
 
 
+def test_holding_late_points_keeps_a_person_filling_the_view_out_of_tracking(binary, bonn_runs, tmp_path):
+    # Segmentations 6 frames late (the lagged stand-in): at the end of the excerpt one person fills
+    # 80 % of the view. Without dynamic.hold_late_points (the default: its effect elsewhere is mixed,
+    # docs/BENCHMARKS.md) tracking follows the person there (0.042 m, the last frames 12-13 cm
+    # off); with it the points of keyframes made under carried masks wait for their own
+    # segmentation: 0.0145 m.
+    dataset = bonn_runs["dataset"]
+    runs = {}
+    for hold in ("false", "true"):
+        runs[hold] = tmp_path / hold
+        settings = [
+            "dynamic.policy=async",
+            "dynamic.sequential_lag_frames=6",
+            f"dynamic.hold_late_points={hold}",
+        ]
+        slam(binary, bonn_runs["config"], dataset, runs[hold], *[a for s in settings for a in ("--set", s)])
+    sync, _ = ate(dataset / "groundtruth.txt", bonn_runs["sync"] / "CameraTrajectory.txt", dataset)
+    held, _ = ate(dataset / "groundtruth.txt", runs["true"] / "CameraTrajectory.txt", dataset)
+    plain, _ = ate(dataset / "groundtruth.txt", runs["false"] / "CameraTrajectory.txt", dataset)
+    assert held <= 1.3 * sync  # measured 0.0145 vs 0.0129 m (1.12x)
+    assert plain > 2 * sync  # measured 0.042 m (3.2x): the failure the option is for
+
+
 def mask_scores(truth_folder: Path, mask_folder: Path) -> tuple[list[float], list[float]]:
     """Per frame with people covering >= 2 % of the image: IoU and recall of the masks."""
     scores = score_masks(truth_folder, mask_folder, min_area=0.02)

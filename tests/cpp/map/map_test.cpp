@@ -82,6 +82,48 @@ TEST(Map, LateMaskErasesPointsOnDynamicKeypointsAndBlocksNewObservations) {
   EXPECT_EQ(map.keyframe(a)->points[2], kNoId);
 }
 
+// A keyframe made under a carried (async) mask keeps the points it created out of tracking until
+// its own segmentation cleans them (mark_dynamic) or a newer frame's segmentation says it will not
+// come (release_awaiting); points of other keyframes are usable throughout.
+TEST(Map, PointsOfAKeyframeAwaitingItsMaskAreNotForTrackingUntilItArrivesOrWillNot) {
+  Map map;
+  const auto awaiting_keyframe = [&](std::size_t frame, double x) {
+    KeyFrame k = keyframe_with(2, x);
+    k.frame_index = frame;
+    k.awaiting_mask = true;
+    k.features.keypoints[0].pt = {10.f, 10.f};  // on the person
+    k.features.keypoints[1].pt = {50.f, 50.f};  // on the wall
+    return map.add_keyframe(std::move(k));
+  };
+  const Id old_keyframe = map.add_keyframe(keyframe_with(1, -0.1));
+  const Id a = awaiting_keyframe(10, 0.0);
+  const Id b = awaiting_keyframe(20, 0.1);
+  const auto point_of = [&](Id keyframe, int keypoint) {
+    MapPoint p;
+    p.first_keyframe = keyframe;
+    const Id id = map.add_point(p);
+    map.add_observation(id, keyframe, keypoint);
+    return id;
+  };
+  const Id old_point = point_of(old_keyframe, 0);
+  const Id person = point_of(a, 0), wall = point_of(a, 1), later = point_of(b, 1);
+  EXPECT_TRUE(map.usable_for_tracking(old_point));
+  EXPECT_FALSE(map.usable_for_tracking(person));
+  EXPECT_FALSE(map.usable_for_tracking(wall));
+  EXPECT_FALSE(map.usable_for_tracking(later));
+  cv::Mat mask = cv::Mat::zeros(64, 64, CV_8UC1);
+  mask(cv::Rect(5, 5, 15, 15)).setTo(255);
+  EXPECT_EQ(map.mark_dynamic(a, mask), 1u);  // a's own segmentation: the person point goes ...
+  EXPECT_EQ(map.point(person), nullptr);
+  EXPECT_TRUE(map.usable_for_tracking(wall));  // ... and the rest is used
+  EXPECT_FALSE(map.usable_for_tracking(later));
+  EXPECT_EQ(map.release_awaiting(20), 0u);  // frame 20's own segmentation is not "newer" than b
+  EXPECT_FALSE(map.usable_for_tracking(later));
+  EXPECT_EQ(map.release_awaiting(25), 1u);  // frame 25 segmented: b's own will not come
+  EXPECT_TRUE(map.usable_for_tracking(later));
+  EXPECT_FALSE(map.usable_for_tracking(kNoId));
+}
+
 // The descriptor is the most central of the views' descriptors; it is chosen again when the views
 // change (an observation added or removed) and kept when only the position moves, while the
 // normal and distances follow the position every time.
