@@ -38,7 +38,7 @@ struct RunOptions {
   bool progress = true;            // a progress line (info log) every few frames
   std::string version = "unknown";
   std::string commit = "unknown";  // the source commit of the binary (run.json)
-  std::string config_text;  // the resolved configuration, recorded in run.json
+  std::string config_text;         // the resolved configuration, recorded in run.json
   // Raised (e.g. by a SIGINT handler) to end the run after the current frame; outputs are written
   // and marked incomplete. May be null.
   const std::atomic<bool>* interrupt = nullptr;
