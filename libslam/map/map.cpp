@@ -11,12 +11,14 @@ Id Map::add_keyframe(KeyFrame keyframe) {
   if (keyframe.points.size() != keyframe.features.size()) keyframe.points.assign(keyframe.features.size(), kNoId);
   const Id id = keyframe.id;
   if (!keyframe.bow.empty()) places_.add(id, keyframe.bow);
+  awaiting_ += keyframe.awaiting_mask ? 1 : 0;
   keyframes_.emplace(id, std::move(keyframe));
   return id;
 }
 
 void Map::restore_keyframe(KeyFrame keyframe) {
   const Id id = keyframe.id;
+  keyframe.awaiting_mask = false;  // a loaded map's keyframes await nothing
   if (!keyframe.bow.empty()) places_.add(id, keyframe.bow);
   next_keyframe_ = std::max(next_keyframe_, id + 1);
   keyframes_[id] = std::move(keyframe);
@@ -88,6 +90,7 @@ bool Map::add_observation(Id point_id, Id keyframe_id, int keypoint) {
 std::size_t Map::mark_dynamic(Id keyframe_id, const cv::Mat& mask) {
   KeyFrame* k = keyframe(keyframe_id);
   if (!k || mask.empty()) return 0;
+  if (k->awaiting_mask) --awaiting_;
   k->awaiting_mask = false;
   k->dynamic.assign(k->features.keypoints.size(), 0);
   std::size_t erased = 0;
@@ -111,12 +114,14 @@ std::size_t Map::release_awaiting(std::size_t frame) {
       ++released;
     }
   }
+  awaiting_ -= released;
   return released;
 }
 
 bool Map::usable_for_tracking(Id point_id) const {
   const MapPoint* p = point(point_id);
   if (!p) return false;
+  if (awaiting_ == 0) return true;
   const KeyFrame* first = keyframe(p->first_keyframe);
   return !first || !first->awaiting_mask;
 }
@@ -225,6 +230,7 @@ bool Map::neighbours_linked_without(Id keyframe_id, int min_shared) const {
 void Map::erase_keyframe(Id keyframe_id) {
   KeyFrame* k = keyframe(keyframe_id);
   if (!k) return;
+  if (k->awaiting_mask) --awaiting_;
   places_.erase(keyframe_id);
   for (std::size_t i = 0; i < k->points.size(); ++i) {
     MapPoint* p = k->points[i] == kNoId ? nullptr : point(k->points[i]);

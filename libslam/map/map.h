@@ -61,7 +61,8 @@ struct KeyFrame {
   // Made under a mask carried from an older frame (async masking) and its own segmentation has not
   // arrived yet: the points it created may lie on a person who moved past the carried mask, so
   // tracking does not use them (Map::usable_for_tracking) until mark_dynamic() has cleaned them or
-  // release_awaiting() says that segmentation will not come. Not saved in map files.
+  // release_awaiting() says that segmentation will not come. Set before add_keyframe(), changed only
+  // by those two (the map counts awaiting keyframes); not saved in map files.
   bool awaiting_mask = false;
   // Place recognition (with a vocabulary): the keyframe's words and its direct index. A keyframe
   // with words is in its map's keyframe database.
@@ -95,6 +96,8 @@ class Map {
   std::size_t release_awaiting(std::size_t frame);
   // False for a point created by a keyframe that awaits its own segmentation.
   bool usable_for_tracking(Id point) const;
+  // Some keyframe awaits its own segmentation (only with dynamic.hold_late_points).
+  bool has_awaiting() const { return awaiting_ > 0; }
   void erase_point(Id point);
   void erase_keyframe(Id keyframe);  // reassigns its children in the spanning tree
   // Recomputes the covisibility edges of `keyframe` (both directions) and its parent.
@@ -138,6 +141,7 @@ class Map {
 
  private:
   std::map<Id, KeyFrame> keyframes_;
+  std::size_t awaiting_ = 0;  // keyframes with awaiting_mask
   std::map<Id, MapPoint> points_;
   KeyframeDatabase places_;
   Id next_keyframe_ = 0;

@@ -122,8 +122,10 @@ std::set<Id> Tracker::local_keyframes(const Map& map, const std::vector<Id>& mat
 std::vector<Id> Tracker::local_points(const Map& map, const std::vector<Id>& matched, TrackTimes& times) const {
   const std::set<Id> keyframes = local_keyframes(map, matched);
   std::vector<Id> points = map.points_seen_by(keyframes);
-  points.erase(std::remove_if(points.begin(), points.end(), [&](Id id) { return !map.usable_for_tracking(id); }),
-               points.end());
+  if (map.has_awaiting()) {
+    points.erase(std::remove_if(points.begin(), points.end(), [&](Id id) { return !map.usable_for_tracking(id); }),
+                 points.end());
+  }
   times.local_keyframes = keyframes.size();
   times.local_points = points.size();
   return points;

@@ -119,8 +119,10 @@ TEST(Map, PointsOfAKeyframeAwaitingItsMaskAreNotForTrackingUntilItArrivesOrWillN
   EXPECT_FALSE(map.usable_for_tracking(later));
   EXPECT_EQ(map.release_awaiting(20), 0u);  // frame 20's own segmentation is not "newer" than b
   EXPECT_FALSE(map.usable_for_tracking(later));
+  EXPECT_TRUE(map.has_awaiting());
   EXPECT_EQ(map.release_awaiting(25), 1u);  // frame 25 segmented: b's own will not come
   EXPECT_TRUE(map.usable_for_tracking(later));
+  EXPECT_FALSE(map.has_awaiting());
   EXPECT_FALSE(map.usable_for_tracking(kNoId));
 }
 
