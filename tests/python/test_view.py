@@ -26,6 +26,16 @@ FRAMES = 40
 SERVE_TIMEOUT_S = 60.0
 
 
+def masked_slam(binary: Path, dataset: Path, out: Path, *extra: str) -> dict:
+    """stillpoint-slam on a simulated sequence masked with its exact masks; its run.json."""
+    settings = ["dynamic.enabled=true", "dynamic.source=folder", f"dynamic.mask_folder={dataset / 'mask'}"]
+    command = [str(binary), "--config", str(dataset / "camera.yaml"), "--dataset", str(dataset)]
+    command += ["--out", str(out), *extra, *[a for s in settings for a in ("--set", s)]]
+    result = subprocess.run(command, capture_output=True, text=True, check=False, cwd=ROOT)
+    assert result.returncode == 0, result.stderr[-3000:]
+    return json.loads((out / "run.json").read_text())
+
+
 @pytest.fixture(scope="module")
 def masked_run(binary, tmp_path_factory) -> tuple[Path, Path]:
     """A short simulated dynamic run masked with the simulator's exact masks, saving masks and
@@ -34,24 +44,7 @@ def masked_run(binary, tmp_path_factory) -> tuple[Path, Path]:
     dataset = root / "sim"
     generate(SimRequest(dataset, "dynamic", "tum", frames=FRAMES))
     out = root / "run"
-    settings = ["dynamic.enabled=true", "dynamic.source=folder", f"dynamic.mask_folder={dataset / 'mask'}"]
-    command = [
-        str(binary),
-        "--config",
-        str(dataset / "camera.yaml"),
-        "--dataset",
-        str(dataset),
-        "--out",
-        str(out),
-    ]
-    command += [
-        "--sequential",
-        "--save-masks",
-        "--save-features",
-        *[a for s in settings for a in ("--set", s)],
-    ]
-    result = subprocess.run(command, capture_output=True, text=True, check=False, cwd=ROOT)
-    assert result.returncode == 0, result.stderr[-3000:]
+    masked_slam(binary, dataset, out, "--sequential", "--save-masks", "--save-features")
     return dataset, out
 
 
@@ -201,12 +194,7 @@ def test_serve_starts_the_web_viewer_on_localhost_and_stops_on_ctrl_c(masked_run
 
 def stream_run(binary: Path, dataset: Path, out: Path, socket_path: Path) -> dict:
     """A threaded (not --sequential) masked run streaming to `socket_path`; its run.json."""
-    settings = ["dynamic.enabled=true", "dynamic.source=folder", f"dynamic.mask_folder={dataset / 'mask'}"]
-    command = [str(binary), "--config", str(dataset / "camera.yaml"), "--dataset", str(dataset)]
-    command += ["--out", str(out), "--stream", str(socket_path), *[a for s in settings for a in ("--set", s)]]
-    result = subprocess.run(command, capture_output=True, text=True, check=False, cwd=ROOT)
-    assert result.returncode == 0, result.stderr[-3000:]
-    return json.loads((out / "run.json").read_text())
+    return masked_slam(binary, dataset, out, "--stream", str(socket_path))
 
 
 def test_a_live_viewer_that_keeps_up_receives_every_frame(binary, masked_run, tmp_path):

@@ -117,13 +117,8 @@ def sink_from_args(args: argparse.Namespace, name: str) -> RecordingSink:
 
 def finished(args: argparse.Namespace) -> int:
     request = request_from_args(args)
-    sink = sink_from_args(args, str(request.run))
-    try:
+    with sink_from_args(args, str(request.run)) as sink:
         summary = build_recording(request, sink.stream)
-    except BaseException:
-        sink.abort()
-        raise
-    sink.close()
     if args.save is not None:
         print(f"{args.save}: {describe(summary)}")
         return 0
@@ -139,22 +134,16 @@ def finished(args: argparse.Namespace) -> int:
 def live(args: argparse.Namespace) -> int:
     from stillpoint.view.live import receive
 
-    sink = sink_from_args(args, f"live {args.live}")
-    if sink.url is not None:
-        print(f"open {sink.url}", flush=True)
-
     def bound() -> None:
         print(
             f"listening on {args.live}: run stillpoint-slam ... --stream {args.live} (Ctrl-C stops)",
             flush=True,
         )
 
-    try:
+    with sink_from_args(args, f"live {args.live}") as sink:
+        if sink.url is not None:
+            print(f"open {sink.url}", flush=True)
         counts = receive(args.live, sink.stream, on_bound=bound)
-    except BaseException:
-        sink.abort()
-        raise
-    sink.close()
     ending = "the run ended" if counts.ended else "stopped before the run's end record"
     dropped = "" if counts.sender_dropped is None else f", {counts.sender_dropped} dropped by the sender"
     print(f"{ending}: {counts.frames} frames received, {counts.frames_missing} missing{dropped}", flush=True)

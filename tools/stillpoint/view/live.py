@@ -24,15 +24,15 @@ import numpy as np
 from stillpoint.errors import StillpointError, warn
 from stillpoint.view.recording import (
     ESTIMATE_RGB,
-    FRUSTUM_DEPTH_M,
     KEYFRAME_RGB,
-    KEYPOINT_RADIUS_PX,
     STATE_CODES,
     TRACKED_RGB,
-    UNTRACKED_RGB,
     height_colours,
+    keypoints,
     mask_overlay,
+    pinhole,
 )
+from stillpoint.view.run_data import features_of
 
 STREAM_FORMAT = "stillpoint-stream"
 STREAM_VERSION = 1
@@ -124,7 +124,7 @@ class LiveLogger:
             self.log("world/camera", pose)
             self.trajectory.append(np.asarray(record["pose"][:3], float))
         self.log("world/camera", self.pinhole(record))
-        self.keypoints(record)
+        self.log("world/camera/image/keypoints", keypoints(rr, features_of(record)))
         if record.get("mask_runs"):
             mask = mask_from_runs(record["mask_size"], record["mask_runs"])
             self.log("world/camera/image/mask", mask_overlay(rr, mask))
@@ -145,23 +145,7 @@ class LiveLogger:
         return self.rr.Transform3D(translation=[tx, ty, tz], quaternion=[qx, qy, qz, qw])
 
     def pinhole(self, record: dict, colour=None):
-        width, height, fx, fy, cx, cy = record["camera"]
-        return self.rr.Pinhole(
-            focal_length=[fx, fy],
-            principal_point=[cx, cy],
-            width=width,
-            height=height,
-            camera_xyz=self.rr.ViewCoordinates.RDF,
-            image_plane_distance=FRUSTUM_DEPTH_M,
-            color=colour,
-        )
-
-    def keypoints(self, record: dict) -> None:
-        tracked = np.asarray(record["point"], np.int64) >= 0
-        positions = np.stack([np.asarray(record["x"], float), np.asarray(record["y"], float)], axis=1)
-        colours = np.where(tracked[:, None], TRACKED_RGB, UNTRACKED_RGB).astype(np.uint8)
-        radii = KEYPOINT_RADIUS_PX * (1 + np.asarray(record["level"], float))
-        self.log("world/camera/image/keypoints", self.rr.Points2D(positions, colors=colours, radii=radii))
+        return pinhole(self.rr, *record["camera"], colour)
 
     def tracked_points(self, record: dict) -> None:
         ids = [p for p in record["point"] if p >= 0]

@@ -101,6 +101,26 @@ def height_colours(points: np.ndarray) -> np.ndarray:
     return np.stack([255 * t, 80 + 100 * (1 - np.abs(2 * t - 1)), 255 * (1 - t)], axis=1).astype(np.uint8)
 
 
+def pinhole(rr, width: int, height: int, fx: float, fy: float, cx: float, cy: float, colour=None):
+    """A camera frustum (and the image plane its 2-D entities are drawn in)."""
+    return rr.Pinhole(
+        focal_length=[fx, fy],
+        principal_point=[cx, cy],
+        width=width,
+        height=height,
+        camera_xyz=rr.ViewCoordinates.RDF,
+        image_plane_distance=FRUSTUM_DEPTH_M,
+        color=colour,
+    )
+
+
+def keypoints(rr, features: FrameFeatures):
+    """A frame's keypoints: tracked green, untracked orange, larger on coarser pyramid levels."""
+    colours = np.where(features.tracked[:, None], TRACKED_RGB, UNTRACKED_RGB).astype(np.uint8)
+    positions = np.stack([features.x, features.y], axis=1)
+    return rr.Points2D(positions, colors=colours, radii=KEYPOINT_RADIUS_PX * (1 + features.level))
+
+
 def mask_overlay(rr, mask: np.ndarray):
     """A boolean mask as a PNG overlay (a raw per-pixel image costs ~100x more in the recording)."""
     import cv2
@@ -187,15 +207,7 @@ class RecordingBuilder:
 
     def pinhole(self, colour=None):
         c = self.run.camera
-        return self.rr.Pinhole(
-            focal_length=[c.fx, c.fy],
-            principal_point=[c.cx, c.cy],
-            width=c.width,
-            height=c.height,
-            camera_xyz=self.rr.ViewCoordinates.RDF,
-            image_plane_distance=FRUSTUM_DEPTH_M,
-            color=colour,
-        )
+        return pinhole(self.rr, c.width, c.height, c.fx, c.fy, c.cx, c.cy, colour)
 
     def keyframes(self) -> int:
         keyframes = self.run.keyframes
@@ -256,12 +268,7 @@ class RecordingBuilder:
     def features(self, frame: dict, features: FrameFeatures | None) -> None:
         if features is None:
             return
-        colours = np.where(features.tracked[:, None], TRACKED_RGB, UNTRACKED_RGB).astype(np.uint8)
-        positions = np.stack([features.x, features.y], axis=1)
-        self.log(
-            "world/camera/image/keypoints",
-            self.rr.Points2D(positions, colors=colours, radii=KEYPOINT_RADIUS_PX * (1 + features.level)),
-        )
+        self.log("world/camera/image/keypoints", keypoints(self.rr, features))
         self.counts["features"] += 1
 
     def series(self, frame: dict) -> None:
@@ -373,7 +380,8 @@ def new_stream(name: str):
 class RecordingSink:
     """Where a recording goes: an .rrd file (written as FILE.rrd.partial and renamed when complete,
     removed on failure), rerun's web viewer on 127.0.0.1 (`serve`: web and gRPC ports), or a
-    native viewer it spawns (needs a display)."""
+    native viewer it spawns (needs a display). Used as a context manager: leaving it normally
+    completes the recording, leaving it by an exception discards a partial file."""
 
     def __init__(self, name: str, save: Path | None = None, serve: tuple[int, int] | None = None):
         import os
@@ -414,14 +422,17 @@ class RecordingSink:
             self.stream.disconnect()
             self.partial.unlink(missing_ok=True)
 
+    def __enter__(self) -> RecordingSink:
+        return self
+
+    def __exit__(self, kind, value, traceback) -> None:
+        if kind is None:
+            self.close()
+        else:
+            self.abort()
+
 
 def save_recording(request: ViewRequest, out: Path) -> ViewSummary:
     """Writes the recording to `out` (.rrd), replacing it only once it is complete."""
-    sink = RecordingSink(str(request.run), save=out)
-    try:
-        summary = build_recording(request, sink.stream)
-    except BaseException:
-        sink.abort()
-        raise
-    sink.close()
-    return summary
+    with RecordingSink(str(request.run), save=out) as sink:
+        return build_recording(request, sink.stream)

@@ -64,6 +64,7 @@ class Source:
     kind: str  # eval, run or bench
     title: str
     metrics: RunRecord | None = None  # eval
+    metrics_file: dict | None = None  # eval: metrics.json as written
     run: dict | None = None  # run.json (run, or eval with run.json beside the estimate)
     bench: dict | None = None  # bench report.json
     commits: list[str] = field(default_factory=list)
@@ -95,7 +96,8 @@ def classify(folder: Path) -> Source:
         metrics = load_json(folder / "metrics.json", "metrics file")
         run = record.run or _run_json_beside(metrics.get("estimate"))
         commits = [str(run.get("commit", "unknown"))] if run else []
-        return Source(folder, "eval", f"{record.sequence} — {record.label}", record, run, None, commits)
+        title = f"{record.sequence} — {record.label}"
+        return Source(folder, "eval", title, record, metrics, run, None, commits)
     if (folder / "report.json").is_file() and (folder / "runs").is_dir():
         bench = load_json(folder / "report.json", "bench report")
         if not isinstance(bench, dict) or "cells" not in bench:
@@ -155,15 +157,23 @@ def metrics_table(record: RunRecord) -> str:
     return table(["metric", "unit", *REPORT_STATS], rows) + f"<p>coverage of the reference: {coverage}</p>"
 
 
-def trajectory_figures(source: Source, figures: Figures) -> str:
+def evaluation_figures(source: Source, figures: Figures) -> str:
+    """The trajectory (top view and 3-D: the reference, corrected as the evaluation corrected it,
+    and the estimate under the stored alignment) and the APE over time, from one evaluation of the
+    files metrics.json names (it keeps only the statistics)."""
     import plotly.graph_objects as go
 
-    metrics = load_json(source.path / "metrics.json", "metrics file")
+    from stillpoint.core.corrections import correct_reference
+    from stillpoint.core.evaluation import EvalOptions, evaluate
+
+    metrics = source.metrics_file
+    options = EvalOptions(**metrics["options"])
     reference = read_trajectory(Path(metrics["groundtruth"]))
     estimate = read_trajectory(Path(metrics["estimate"]))
-    transform = np.asarray(metrics["alignment"]["transform"], float)
+    ape = evaluate(reference, estimate, options).metrics["ape_trans"]
+    transform = np.asarray(metrics["alignment"]["transform"], float)  # scale included (sim3)
     aligned = estimate.positions_xyz @ transform[:3, :3].T + transform[:3, 3]
-    ref = reference.positions_xyz
+    ref = correct_reference(reference, options.reference_correction).positions_xyz
     top = go.Figure(
         [
             go.Scatter(x=ref[:, 0], y=ref[:, 1], name="ground truth", mode="lines"),
@@ -178,25 +188,9 @@ def trajectory_figures(source: Source, figures: Figures) -> str:
         ]
     )
     space.update_layout(title="trajectory, 3-D [m]", height=520, scene_aspectmode="data")
-    return figures.html(top) + figures.html(space)
-
-
-def ape_over_time(source: Source, figures: Figures) -> str:
-    """APE over the estimate's time, recomputed from the stored alignment (metrics.json keeps only
-    the statistics)."""
-    import plotly.graph_objects as go
-
-    from stillpoint.core.evaluation import EvalOptions, evaluate
-
-    metrics = load_json(source.path / "metrics.json", "metrics file")
-    options = EvalOptions(**metrics["options"])
-    evaluation = evaluate(
-        read_trajectory(Path(metrics["groundtruth"])), read_trajectory(Path(metrics["estimate"])), options
-    )
-    ape = evaluation.metrics["ape_trans"]
-    figure = go.Figure([go.Scatter(x=ape.times, y=ape.errors, mode="lines", name="APE")])
-    figure.update_layout(title="APE (translation) over time", xaxis_title="s", yaxis_title="m", height=320)
-    return figures.html(figure)
+    over_time = go.Figure([go.Scatter(x=ape.times, y=ape.errors, mode="lines", name="APE")])
+    over_time.update_layout(title="APE (translation) over time", xaxis_title="s", yaxis_title="m", height=320)
+    return figures.html(top) + figures.html(space) + figures.html(over_time)
 
 
 def timing_figure(run: dict, figures: Figures) -> str:
@@ -318,8 +312,7 @@ def source_section(source: Source, figures: Figures) -> str:
     if source.kind == "eval":
         parts += [
             metrics_table(source.metrics),
-            trajectory_figures(source, figures),
-            ape_over_time(source, figures),
+            evaluation_figures(source, figures),
         ]
     if source.kind == "bench":
         commits = ", ".join(source.commits) or "unknown"

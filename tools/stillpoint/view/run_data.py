@@ -103,6 +103,16 @@ def read_map_ply(path: Path) -> tuple[np.ndarray, np.ndarray]:
     return rows[~centre, :3], rows[centre, :3]
 
 
+def features_of(entry: dict) -> FrameFeatures:
+    """The keypoint fields of a features.jsonl line or a --stream record (the same fields)."""
+    return FrameFeatures(
+        np.asarray(entry["x"], float),
+        np.asarray(entry["y"], float),
+        np.asarray(entry["level"], int),
+        np.asarray(entry["point"], np.int64),
+    )
+
+
 def read_features(path: Path) -> dict[int, FrameFeatures]:
     """features.jsonl (stillpoint-slam --save-features; docs/formats.md)."""
     lines = path.read_text().splitlines()
@@ -120,12 +130,7 @@ def read_features(path: Path) -> dict[int, FrameFeatures]:
     for number, line in enumerate(lines[1:], start=2):
         try:
             entry = json.loads(line)
-            frames[int(entry["frame"])] = FrameFeatures(
-                np.asarray(entry["x"], float),
-                np.asarray(entry["y"], float),
-                np.asarray(entry["level"], int),
-                np.asarray(entry["point"], np.int64),
-            )
+            frames[int(entry["frame"])] = features_of(entry)
         except (json.JSONDecodeError, KeyError, TypeError, ValueError) as error:
             raise StillpointError(f"{path}:{number}: not a frame's features ({error})") from None
     return frames
