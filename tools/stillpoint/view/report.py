@@ -33,7 +33,7 @@ from stillpoint.io.json_files import load_json
 from stillpoint.io.trajectory_files import read_trajectory
 
 REPORT_STATS = ("rmse", "mean", "median", "max")
-MASK_STAGES_SKIPPED = ("lock_wait", "map")  # near-zero stages that only crowd the timing chart
+TIMING_CHART_SKIPPED = ("lock_wait", "map")  # near-zero stages that only crowd the timing chart
 ERROR_COUNTER = """<script>
 (function () {
   var root = document.documentElement;
@@ -198,7 +198,7 @@ def timing_figure(run: dict, figures: Figures) -> str:
 
     times = stage_times(run)
     figure = go.Figure(
-        [go.Box(y=values, name=stage) for stage, values in times.items() if stage not in MASK_STAGES_SKIPPED]
+        [go.Box(y=values, name=stage) for stage, values in times.items() if stage not in TIMING_CHART_SKIPPED]
     )
     figure.update_layout(title="per-frame time by stage [ms]", yaxis_type="log", height=420, showlegend=False)
     rows = [
