@@ -56,6 +56,7 @@ FrameMask DynamicMasker::mask_for(const FrameImage& frame, const cv::Mat& grey, 
   out.propagate_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
   out.source_frame = static_cast<long>(carried.source_frame);
   out.margin_px = carried.margin_px;
+  out.instances = propagator_.source_instances();
   return out;
 }
 

@@ -23,6 +23,8 @@ struct FrameMask {
   int margin_px = 0;          // propagation margin added (on top of dynamic.dilation_px)
   // When fresh and late: the segmentation's own mask (dilated), in the pixels of `source_frame`.
   cv::Mat source_mask;
+  // The instances of that segmentation (their masks in the pixels of `source_frame`).
+  std::vector<Instance> instances;
 };
 
 class DynamicMasker {

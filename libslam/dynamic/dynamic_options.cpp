@@ -29,6 +29,19 @@ const EnumNames<MaskPropagation>& enum_names(MaskPropagation) {
   return names;
 }
 
+const EnumNames<MotionCheckMode>& enum_names(MotionCheckMode) {
+  static const EnumNames<MotionCheckMode> names{{MotionCheckMode::Off, "off"},
+                                                {MotionCheckMode::Instances, "instances"}};
+  return names;
+}
+
+void MotionCheckOptions::check(Issues& issues, const std::string& prefix) const {
+  if (moving_share > static_share) {
+    issues.add(key_path(prefix, "moving_share"), std::to_string(moving_share),
+               "at most static_share (" + std::to_string(static_share) + ")");
+  }
+}
+
 void DynamicOptions::check(Issues& issues, const std::string& prefix) const {
   const std::vector<std::string> all(coco_class_names().begin(), coco_class_names().end());
   for (std::size_t i = 0; i < classes.size(); ++i) {

@@ -31,6 +31,51 @@ enum class MaskPropagation {
 };
 const EnumNames<MaskPropagation>& enum_names(MaskPropagation);
 
+enum class MotionCheckMode {
+  Off,        // every masked pixel stays masked
+  Instances,  // each masked region is judged moving or static from its own features (dynamic/motion_check.h)
+};
+const EnumNames<MotionCheckMode>& enum_names(MotionCheckMode);
+
+// Thresholds of the instance motion check (dynamic/motion_check.h says what each one decides).
+struct MotionCheckOptions {
+  int baseline_frames = 5;           // a region's features are compared with this many frames back
+  int static_baseline_frames = 30;   // ... and, to be judged static, with this many (slow drift adds up)
+  int min_matches = 8;               // fewer matched features: no evidence either way
+  double static_share = 0.8;         // at least this share of matches consistent: static evidence
+  double moving_share = 0.5;         // below this share: moving evidence
+  int confirm_frames = 10;           // consecutive static evidence before a region's features are used
+  int moving_frames = 2;             // consecutive moving evidence before a used region is masked again
+  double max_chi2 = 7.815;           // consistency: squared residual / sigma^2 (3 dof, 95 %)
+  int max_descriptor_distance = 50;  // Hamming distance of a match
+  double ratio = 0.8;                // best / second-best distance of a match
+  double min_track_overlap = 0.3;    // IoU for a region to continue a region of the previous frame
+  int min_region_px = 64;            // smaller regions are not judged (they stay masked)
+
+  template <class V>
+  void visit(V& v) {
+    v("baseline_frames", baseline_frames,
+      Spec("compare a region's features with the frame this many back").range(1, 60));
+    v("static_baseline_frames", static_baseline_frames,
+      Spec("static evidence also needs agreement with the frame this many back (<= baseline_frames: not)")
+          .range(1, 300));
+    v("min_matches", min_matches, Spec("matched features needed for evidence").range(1, 10000));
+    v("static_share", static_share, Spec("share of consistent matches for static evidence").range(0.0, 1.0));
+    v("moving_share", moving_share, Spec("share of consistent matches below which a region moves").range(0.0, 1.0));
+    v("confirm_frames", confirm_frames,
+      Spec("consecutive static frames before a region's features are used").range(1, 1000));
+    v("moving_frames", moving_frames,
+      Spec("consecutive moving frames before a used region is masked again").range(1, 1000));
+    v("max_chi2", max_chi2, Spec("consistency threshold on the squared normalised residual (3 dof)").min(0.0, true));
+    v("max_descriptor_distance", max_descriptor_distance, Spec("Hamming distance of a match").range(0, 256));
+    v("ratio", ratio, Spec("best/second-best distance ratio of a match").min(0.0, true).max(1.0));
+    v("min_track_overlap", min_track_overlap,
+      Spec("IoU for a region to continue the previous frame's").range(0.0, 1.0));
+    v("min_region_px", min_region_px, Spec("smallest region judged [px]").range(1, 100000000));
+  }
+  void check(Issues& issues, const std::string& prefix) const;
+};
+
 struct DynamicOptions {
   bool enabled = true;                                   // mask dynamic objects (the opt-out: false)
   MaskSource source = MaskSource::Yolo;                  // where masks come from
@@ -48,6 +93,8 @@ struct DynamicOptions {
   int sequential_lag_frames = 4;                         // async in --sequential runs: frames a mask arrives late
   double async_margin_per_frame = 2.0;                   // async: an older mask grows this much per frame of age [px]
   bool hold_late_points = false;  // async: a keyframe's new points wait for its own segmentation (off: measured mixed)
+  MotionCheckMode motion_check = MotionCheckMode::Off;  // judge masked regions moving or static
+  MotionCheckOptions check_options;                     // the `check` subsection
 
   template <class V>
   void visit(V& v) {
@@ -73,6 +120,10 @@ struct DynamicOptions {
     v("hold_late_points", hold_late_points,
       Spec("async: tracking does not use the points of a keyframe made under a carried mask until its own "
            "segmentation arrives (docs/BENCHMARKS.md: better on Bonn, worse on two other cells; off)"));
+    v("motion_check", motion_check,
+      Spec("off: masked regions stay masked; instances: a region whose features agree with the camera's motion is "
+           "used once confirmed static (dynamic/motion_check.h)"));
+    v.section("check", check_options, "thresholds of the motion check");
   }
   void check(Issues& issues, const std::string& prefix) const;
 };

@@ -47,6 +47,11 @@ cv::Mat move_and_grow(const cv::Mat& mask, const cv::Mat& warp, int margin) {
 
 }  // namespace
 
+const std::vector<Instance>& MaskPropagator::source_instances() const {
+  static const std::vector<Instance> none;
+  return source_ ? source_->segmentation.instances : none;
+}
+
 MaskPropagator::MaskPropagator(MaskPropagation mode, PropagationOptions options) : mode_(mode), options_(options) {
   if (mode_ == MaskPropagation::Dense) dis_ = cv::DISOpticalFlow::create(options_.dense_preset);
 }

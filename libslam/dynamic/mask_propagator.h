@@ -67,6 +67,8 @@ class MaskPropagator {
   void reset(FrameSegmentation segmentation);
   bool has_mask() const { return source_.has_value(); }
   std::size_t source_frame() const { return source_ ? source_->frame : 0; }
+  // The instances of the segmentation being carried (in its own frame's pixels); empty before any.
+  const std::vector<Instance>& source_instances() const;
   // The mask carried to `frame` (grey image `grey`). The segmentation's own frame gets it as is.
   // Called for every frame, in order, mask or not (dense propagation keeps each frame's flow).
   // `prior`: the camera rotation homography from the segmentation's frame to this one, if known.

@@ -310,7 +310,7 @@ struct LevelWork {
 
 }  // namespace
 
-FeatureSet OrbExtractor::extract(const cv::Mat& grey, const ExclusionMask& mask) const {
+FeatureSet OrbExtractor::extract(const cv::Mat& grey, const ExclusionMask& mask, double quota_share) const {
   if (grey.type() != CV_8UC1) throw Error("ORB extraction needs an 8-bit single-channel image");
   if (!mask.empty() && mask.size() != grey.size()) throw Error("the exclusion mask must have the image's size");
   int levels = 0;
@@ -339,7 +339,8 @@ FeatureSet OrbExtractor::extract(const cv::Mat& grey, const ExclusionMask& mask)
   int carried = 0;  // quota a previous level could not fill
   for (int level = 0; level < levels; ++level) {
     LevelWork& w = work[static_cast<std::size_t>(level)];
-    const int quota = quotas_[static_cast<std::size_t>(level)] + carried;
+    const int quota =
+        static_cast<int>(std::lround(quotas_[static_cast<std::size_t>(level)] * std::min(quota_share, 1.0))) + carried;
     w.kept = distribute(w.corners, w.image.size(), quota);
     if (static_cast<int>(w.kept.size()) < quota) {
       // Too few strong corners: the weak pass fills empty cells, and its corners fill what is left.

@@ -49,8 +49,9 @@ class OrbExtractor {
   // camera: undistorts keypoint coordinates (pass a camera without distortion for rectified images).
   OrbExtractor(const OrbOptions& options, const PinholeCamera& camera);
 
-  // grey: CV_8UC1 of the camera's size. mask: empty, or the image's size.
-  FeatureSet extract(const cv::Mat& grey, const ExclusionMask& mask = {}) const;
+  // grey: CV_8UC1 of the camera's size. mask: empty, or the image's size. quota_share: the share
+  // of orb.n_features to keep (every level's quota scaled), e.g. for a region of the image.
+  FeatureSet extract(const cv::Mat& grey, const ExclusionMask& mask = {}, double quota_share = 1.0) const;
 
   // The orientation [deg] the extractor gives a keypoint at `centre` of a level image.
   float orientation(const cv::Mat& grey, cv::Point centre) const;

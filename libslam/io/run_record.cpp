@@ -23,6 +23,33 @@ ordered_json lock_json(const LockTimes& times) {
   return {{"wait_ms", times.wait_ms}, {"hold_ms", times.hold_ms}, {"longest_hold_ms", times.longest_hold_ms}};
 }
 
+ordered_json motion_check_json(const std::optional<MotionCheckRecord>& check) {
+  if (!check) return ordered_json();
+  ordered_json regions = ordered_json::array();
+  std::size_t judged_static = 0, judged_moving = 0;
+  for (const RegionRecord& region : check->regions) {
+    judged_static += region.state == "static";
+    judged_moving += region.state == "moving";
+    regions.push_back({{"track", region.track},
+                       {"label", region.label},
+                       {"state", region.state},
+                       {"used", region.used},
+                       {"area", region.area},
+                       {"features", region.features},
+                       {"matched", region.matched},
+                       {"consistent", region.consistent},
+                       {"matched_long", region.matched_long},
+                       {"consistent_long", region.consistent_long}});
+  }
+  return {{"instances", check->regions.size()},
+          {"static", judged_static},
+          {"moving", judged_moving},
+          {"used_features", check->used_features},
+          {"culled_points", check->culled_points},
+          {"ms", check->ms},
+          {"regions", regions}};
+}
+
 ordered_json frame_json(const FrameRecord& r) {
   return {{"index", r.index},
           {"t", stamp_number(r.stamp)},
@@ -38,6 +65,7 @@ ordered_json frame_json(const FrameRecord& r) {
           {"matches", r.matches},
           {"inliers", r.inliers},
           {"keyframe", r.keyframe},
+          {"motion_check", motion_check_json(r.motion_check)},
           {"relocalised", r.relocalisation ? ordered_json{{"success", r.relocalisation->success},
                                                           {"map", r.relocalisation->map},
                                                           {"candidates", r.relocalisation->candidates},
@@ -48,6 +76,7 @@ ordered_json frame_json(const FrameRecord& r) {
            {{"segment", r.segment_ms},
             {"mask", r.mask_ms},
             {"extract", r.extract_ms},
+            {"extract_masked", r.masked_extract_ms},
             {"depth", r.depth_ms},
             {"track", r.track_ms},
             {"track_motion", r.motion_ms},

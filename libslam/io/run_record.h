@@ -33,6 +33,25 @@ struct RelocalisationRecord {
   double ms = 0.0;
 };
 
+// One masked region judged by the motion check (dynamic/motion_check.h).
+struct RegionRecord {
+  std::int64_t track = -1;
+  std::string label;  // the source instance covering most of it
+  std::string state;  // untested, static, moving (after this frame)
+  bool used = false;  // its features were given to tracking
+  int area = 0;
+  std::size_t features = 0, matched = 0, consistent = 0;  // matches with the frame baseline_frames back
+  std::size_t matched_long = 0, consistent_long = 0;      // with the frame static_baseline_frames back
+};
+
+// The motion check of one frame (null in run.json when the check is off).
+struct MotionCheckRecord {
+  std::vector<RegionRecord> regions;
+  std::size_t used_features = 0;  // features inside the mask given to tracking
+  std::size_t culled_points = 0;  // map points erased because their region turned moving
+  double ms = 0.0;
+};
+
 struct FrameRecord {
   std::size_t index = 0;
   Timestamp stamp;
@@ -46,8 +65,10 @@ struct FrameRecord {
   std::size_t late_erased = 0;     // map points erased when a keyframe's own (late) segmentation arrived
   bool keyframe = false;
   std::optional<RelocalisationRecord> relocalisation;  // null: none tried
+  std::optional<MotionCheckRecord> motion_check;
   double segment_ms = 0;  // the segmentation that arrived at this frame (its own frame's when sync)
   double mask_ms = 0, extract_ms = 0, depth_ms = 0, track_ms = 0, map_ms = 0, total_ms = 0;
+  double masked_extract_ms = 0;  // the motion check's features inside the mask, with their depth
   // Inside track_ms: motion-model search, reference fallback, local-map search, pose optimisations,
   // map update (under the exclusive lock); the map locks' wait and hold times; the local map's size.
   double motion_ms = 0, reference_ms = 0, local_map_ms = 0, optimise_ms = 0, update_ms = 0;

@@ -87,19 +87,36 @@ bool Map::add_observation(Id point_id, Id keyframe_id, int keypoint) {
   return true;
 }
 
-std::size_t Map::mark_dynamic(Id keyframe_id, const cv::Mat& mask) {
+std::size_t Map::mark_dynamic(Id keyframe_id, const cv::Mat& mask, std::size_t considered) {
   KeyFrame* k = keyframe(keyframe_id);
   if (!k || mask.empty()) return 0;
   if (k->awaiting_mask) --awaiting_;
   k->awaiting_mask = false;
-  k->dynamic.assign(k->features.keypoints.size(), 0);
+  k->dynamic.resize(k->features.keypoints.size(), 0);
   std::size_t erased = 0;
-  for (std::size_t i = 0; i < k->features.keypoints.size(); ++i) {
+  for (std::size_t i = 0; i < std::min(considered, k->features.keypoints.size()); ++i) {
     const cv::Point p(cvRound(k->features.keypoints[i].pt.x), cvRound(k->features.keypoints[i].pt.y));
     if (p.x < 0 || p.y < 0 || p.x >= mask.cols || p.y >= mask.rows || mask.at<unsigned char>(p) == 0) continue;
     k->dynamic[i] = 1;
     if (k->points[i] != kNoId && point(k->points[i])) {
       erase_point(k->points[i]);
+      ++erased;
+    }
+  }
+  return erased;
+}
+
+std::size_t Map::mark_keypoints_dynamic(Id keyframe_id, const std::vector<int>& keypoints) {
+  KeyFrame* k = keyframe(keyframe_id);
+  if (!k) return 0;
+  k->dynamic.resize(k->features.keypoints.size(), 0);
+  std::size_t erased = 0;
+  for (int i : keypoints) {
+    if (i < 0 || static_cast<std::size_t>(i) >= k->dynamic.size()) continue;
+    k->dynamic[static_cast<std::size_t>(i)] = 1;
+    const Id p = k->points[static_cast<std::size_t>(i)];
+    if (p != kNoId && point(p)) {
+      erase_point(p);
       ++erased;
     }
   }

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <opencv2/core.hpp>
@@ -88,8 +89,14 @@ class Map {
   // False (and nothing changes) when the keypoint is marked dynamic.
   bool add_observation(Id point, Id keyframe, int keypoint);
   // Marks the keyframe's keypoints inside `mask` (CV_8UC1, non-zero = dynamic, image pixels) as
-  // dynamic and erases the points they observe; returns how many points were erased.
-  std::size_t mark_dynamic(Id keyframe, const cv::Mat& mask);
+  // dynamic and erases the points they observe; returns how many points were erased. Only the
+  // first `considered` keypoints are looked at (the motion check appends the keypoints of regions
+  // it confirmed static after those extracted outside the mask).
+  std::size_t mark_dynamic(Id keyframe, const cv::Mat& mask,
+                           std::size_t considered = std::numeric_limits<std::size_t>::max());
+  // Marks the given keypoints of the keyframe dynamic and erases their points (a region the motion
+  // check had used turned out to move); returns how many points were erased.
+  std::size_t mark_keypoints_dynamic(Id keyframe, const std::vector<int>& keypoints);
   // A segmentation of frame `frame` arrived: keyframes made before it that still await their own
   // will not get it (the segmenter takes kept keyframes first, frames in order), so their points
   // are used from now on. Returns how many keyframes were released.

@@ -26,7 +26,8 @@ FramePreparation::FramePreparation(const SlamConfig& config, const RunGeometry& 
       poses_(poses),
       mask_folder_(std::move(mask_folder)),
       depth_model_(DepthModel::from_rgbd(config.camera)),
-      hold_late_points_(config.dynamic.hold_late_points) {
+      hold_late_points_(config.dynamic.hold_late_points),
+      motion_check_(config.dynamic.motion_check != MotionCheckMode::Off) {
   if (geometry.rig) stereo_matcher_.emplace(stereo_options(config.camera), geometry.model.bf, extractor.scales());
 }
 
@@ -39,6 +40,7 @@ void FramePreparation::mask(const Frame& frame, const cv::Mat& grey, PreparedFra
   });
   mask = m.mask;
   out.mask = mask.empty() ? cv::Mat() : mask.pixels();
+  if (motion_check_) out.instances = m.instances;
   if (!m.source_mask.empty()) {
     out.late_frame = m.source_frame;
     out.late_mask = m.source_mask;
@@ -53,6 +55,24 @@ void FramePreparation::mask(const Frame& frame, const cv::Mat& grey, PreparedFra
   record.mask_margin_px = m.margin_px;
   record.segment_ms = m.segment_ms;
   record.mask_ms = time.milliseconds();
+}
+
+DepthMeasurements FramePreparation::depth_of(const FeatureSet& features, const Frame& frame,
+                                             const FeatureSet& right) const {
+  return stereo_matcher_ ? stereo_matcher_->match(features, right)
+                         : rgbd_measurements(features, frame.depth, depth_model_);
+}
+
+// The features inside the mask, at the density of those outside it: the share of the quota is
+// the masked area over the unmasked (capped at the whole quota).
+void FramePreparation::extract_masked(const cv::Mat& grey, const ExclusionMask& exclusion, const Frame& frame,
+                                      const FeatureSet& right, PreparedFrame& out) const {
+  constexpr double kMinUnmasked = 0.05;  // the share's denominator stays finite when a person fills the view
+  const double masked = exclusion.excluded_fraction();
+  if (masked <= 0.0) return;
+  const ExclusionMask inside(exclusion.pixels() == 0);
+  out.masked_features = extractor_.extract(grey, inside, masked / std::max(1.0 - masked, kMinUnmasked));
+  out.masked_depth = depth_of(out.masked_features, frame, right);
 }
 
 PreparedFrame FramePreparation::process(const Frame& frame) const {
@@ -75,9 +95,13 @@ PreparedFrame FramePreparation::process(const Frame& frame) const {
   const FeatureSet right_features = geometry_.rig ? extractor_.extract(right) : FeatureSet{};
   record.extract_ms = extract_time.milliseconds();
   const Stopwatch depth_time;
-  tracking.depth = stereo_matcher_ ? stereo_matcher_->match(tracking.features, right_features)
-                                   : rgbd_measurements(tracking.features, frame.depth, depth_model_);
+  tracking.depth = depth_of(tracking.features, frame, right_features);
   record.depth_ms = depth_time.milliseconds();
+  if (motion_check_ && !exclusion.empty()) {
+    const Stopwatch masked_time;
+    extract_masked(grey, exclusion, frame, right_features, out);
+    record.masked_extract_ms = masked_time.milliseconds();
+  }
   record.features = tracking.features.size();
   record.masked_corners = tracking.features.masked_out;
   record.with_depth = tracking.depth.matched();

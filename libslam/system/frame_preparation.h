@@ -27,6 +27,11 @@ struct PreparedFrame {
   long late_frame = -1;
   cv::Mat late_mask;
   cv::Mat mask;  // the frame's exclusion mask (CV_8UC1, non-zero = dynamic); empty without masking
+  // dynamic.motion_check on: the features extracted inside the mask (at the background's density)
+  // with their depth, and the instances the mask came from (their names label the regions).
+  FeatureSet masked_features;
+  DepthMeasurements masked_depth;
+  std::vector<Instance> instances;
 };
 
 class FramePreparation {
@@ -39,6 +44,9 @@ class FramePreparation {
 
  private:
   void mask(const Frame& frame, const cv::Mat& grey, PreparedFrame& out, ExclusionMask& mask) const;
+  DepthMeasurements depth_of(const FeatureSet& features, const Frame& frame, const FeatureSet& right) const;
+  void extract_masked(const cv::Mat& grey, const ExclusionMask& exclusion, const Frame& frame, const FeatureSet& right,
+                      PreparedFrame& out) const;
 
   const RunGeometry& geometry_;
   const OrbExtractor& extractor_;
@@ -49,6 +57,7 @@ class FramePreparation {
   DepthModel depth_model_;
   std::optional<StereoMatcher> stereo_matcher_;
   bool hold_late_points_;  // dynamic.hold_late_points
+  bool motion_check_;      // dynamic.motion_check is not off
 };
 
 }  // namespace sp

@@ -1,6 +1,7 @@
 #include "system/tracking_stage.h"
 
 #include <cmath>
+#include <map>
 #include <mutex>
 #include <shared_mutex>
 
@@ -14,16 +15,88 @@ TrackingStage::TrackingStage(const SlamConfig& config, const RunGeometry& geomet
                scales),
       atlas_(atlas),
       poses_(poses),
-      masker_(masker) {}
+      masker_(masker) {
+  if (masker && config.dynamic.motion_check != MotionCheckMode::Off) {
+    check_.emplace(config.dynamic.check_options, geometry.camera, geometry.model.bf, scales);
+  }
+}
+
+namespace {
+
+// Appends rows `rows` of `from` (features and their depth) to `to`.
+void append_features(const FeatureSet& from, const DepthMeasurements& from_depth, const std::vector<std::size_t>& rows,
+                     FeatureSet& to, DepthMeasurements& to_depth) {
+  if (rows.empty()) return;
+  cv::Mat descriptors(static_cast<int>(to.size() + rows.size()), OrbExtractor::kDescriptorBytes, CV_8UC1);
+  if (!to.descriptors.empty()) to.descriptors.copyTo(descriptors.rowRange(0, static_cast<int>(to.size())));
+  for (std::size_t j = 0; j < rows.size(); ++j) {
+    const std::size_t i = rows[j];
+    from.descriptors.row(static_cast<int>(i)).copyTo(descriptors.row(static_cast<int>(to.size() + j)));
+  }
+  for (std::size_t i : rows) {
+    to.keypoints.push_back(from.keypoints[i]);
+    to.undistorted.push_back(from.undistorted[i]);
+    to_depth.depth.push_back(from_depth.depth[i]);
+    to_depth.right_u.push_back(from_depth.right_u[i]);
+  }
+  to.descriptors = descriptors;
+}
+
+}  // namespace
+
+std::vector<int> TrackingStage::use_static_regions(PreparedFrame& frame) {
+  check_->begin(frame.tracking.index, frame.mask, frame.instances);
+  std::vector<int> used_regions;
+  std::vector<std::size_t> rows;
+  const FeatureSet& masked = frame.masked_features;
+  for (std::size_t i = 0; i < masked.size(); ++i) {
+    const int region = check_->regions().at(masked.keypoints[i].pt);
+    if (!check_->usable(region)) continue;
+    rows.push_back(i);
+    used_regions.push_back(region);
+  }
+  append_features(masked, frame.masked_depth, rows, frame.tracking.features, frame.tracking.depth);
+  return used_regions;
+}
+
+MotionCheckRecord TrackingStage::finish_check(const PreparedFrame& frame, const TrackResult& result,
+                                              std::size_t background, const std::vector<int>& used_regions) {
+  if (result.new_keyframe != kNoId && !used_regions.empty()) {
+    std::map<int, std::vector<int>> keypoints_of;  // region -> the keyframe's keypoints from it
+    for (std::size_t j = 0; j < used_regions.size(); ++j) {
+      keypoints_of[used_regions[j]].push_back(static_cast<int>(background + j));
+    }
+    for (auto& [region, keypoints] : keypoints_of) {
+      check_->attach(region, {result.map, result.new_keyframe, std::move(keypoints)});
+    }
+  }
+  const std::optional<SE3> pose = result.state == TrackingState::Ok ? std::optional<SE3>(result.T_cw) : std::nullopt;
+  const CheckOutcome outcome = check_->finish(pose, frame.masked_features, frame.masked_depth);
+  MotionCheckRecord record;
+  record.used_features = used_regions.size();
+  record.ms = outcome.milliseconds;
+  for (const KeyframeKeypoints& cull : outcome.cull) {
+    if (cull.map >= atlas_.size()) continue;
+    Map& map = atlas_.map(cull.map);
+    std::unique_lock lock(map.mutex());
+    record.culled_points += map.mark_keypoints_dynamic(cull.keyframe, cull.keypoints);
+  }
+  for (const RegionJudgement& region : outcome.regions) {
+    record.regions.push_back({region.track, region.label, to_string(region.state), region.used, region.area,
+                              region.features, region.matched, region.consistent, region.matched_long,
+                              region.consistent_long});
+  }
+  return record;
+}
 
 // A keyframe's own segmentation arrived late: its keypoints on people leave the map (only while
 // its map is still the active one).
 std::size_t TrackingStage::erase_late_dynamic(const PreparedFrame& frame) {
   if (frame.late_mask.empty()) return 0;
   const auto it = keyframe_of_frame_.find(static_cast<std::size_t>(frame.late_frame));
-  if (it == keyframe_of_frame_.end() || it->second.first != atlas_.active_index()) return 0;
+  if (it == keyframe_of_frame_.end() || it->second.map != atlas_.active_index()) return 0;
   std::unique_lock lock(atlas_.active().mutex());
-  return atlas_.active().mark_dynamic(it->second.second, frame.late_mask);
+  return atlas_.active().mark_dynamic(it->second.keyframe, frame.late_mask, it->second.background);
 }
 
 // Keyframes whose own segmentation arrived (erase_late_dynamic) or will not arrive any more (a
@@ -95,6 +168,8 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
   const Timestamp stamp = frame.tracking.stamp;
   frame.tracking.mapping_queue = mapping_queue;
   const bool frame_mask_pending = frame.tracking.mask_pending;
+  const std::size_t background = frame.tracking.features.size();
+  const std::vector<int> used_regions = check_ ? use_static_regions(frame) : std::vector<int>{};
   if (keep_views_) {
     out.view.emplace();
     out.view->index = index;
@@ -105,6 +180,7 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
   const Stopwatch time;
   const TrackResult result = tracker_.track(std::move(frame.tracking), atlas_);
   record.track_ms = time.milliseconds();
+  if (check_) record.motion_check = finish_check(frame, result, background, used_regions);
   record_times(result.times, record);
   if (result.new_map) ++losses_;
   record.state = to_string(result.state);
@@ -119,7 +195,7 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
   }
   if (out.view) complete_view(result, *out.view);
   if (result.new_keyframe != kNoId) {
-    keyframe_of_frame_[index] = {result.map, result.new_keyframe};
+    keyframe_of_frame_[index] = {result.map, result.new_keyframe, background};
     if (frame_mask_pending) awaiting_.insert(index);
     if (masker_) masker_->keep(index);
     out.keyframe = KeyframeJob{result.map, result.new_keyframe, index};

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "dynamic/dynamic_masker.h"
+#include "dynamic/motion_check.h"
 #include "dynamic/pose_history.h"
 #include "io/frame_view.h"
 #include "system/frame_preparation.h"
@@ -61,6 +62,12 @@ class TrackingStage {
 
  private:
   std::size_t erase_late_dynamic(const PreparedFrame& frame);
+  // The motion check before tracking: the frame's regions continue the last frame's, and the
+  // features of confirmed static ones join the frame's features (their regions, in order).
+  std::vector<int> use_static_regions(PreparedFrame& frame);
+  // After tracking: the check's evidence; keypoints of regions that turned moving leave the map.
+  MotionCheckRecord finish_check(const PreparedFrame& frame, const TrackResult& result, std::size_t background,
+                                 const std::vector<int>& used_regions);
   void release_awaiting(const PreparedFrame& frame);
   void place(const TrackResult& result, const Timestamp& stamp);
   void complete_view(const TrackResult& result, FrameView& view);
@@ -71,7 +78,13 @@ class TrackingStage {
   Atlas& atlas_;
   PoseHistory& poses_;
   DynamicMasker* masker_;
-  std::map<std::size_t, std::pair<std::size_t, Id>> keyframe_of_frame_;  // frame index -> (map, keyframe)
+  std::optional<InstanceMotionCheck> check_;  // dynamic.motion_check is not off
+  struct KeyframeOfFrame {
+    std::size_t map = 0;
+    Id keyframe = kNoId;
+    std::size_t background = 0;  // its keypoints extracted outside the mask (the rest: regions confirmed static)
+  };
+  std::map<std::size_t, KeyframeOfFrame> keyframe_of_frame_;  // frame index -> its keyframe
   std::vector<FramePlacement> placements_;
   std::size_t losses_ = 0;
   std::set<std::size_t> awaiting_;  // frames of keyframes (any map) that await their own segmentation

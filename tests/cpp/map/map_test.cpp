@@ -82,6 +82,30 @@ TEST(Map, LateMaskErasesPointsOnDynamicKeypointsAndBlocksNewObservations) {
   EXPECT_EQ(map.keyframe(a)->points[2], kNoId);
 }
 
+// The motion check appends a confirmed static person's keypoints after those extracted outside the
+// mask: a late mask leaves them alone, and when the person moves they are marked and their points go.
+TEST(Map, KeypointsOfAStaticRegionSurviveTheLateMaskAndLeaveWhenTheRegionMoves) {
+  Map map;
+  KeyFrame k = keyframe_with(3, 0.0);
+  for (cv::KeyPoint& keypoint : k.features.keypoints) keypoint.pt = {10.f, 10.f};  // all on the person
+  const Id a = map.add_keyframe(std::move(k));
+  std::vector<Id> points;
+  for (int i = 0; i < 3; ++i) {
+    points.push_back(map.add_point(MapPoint{}));
+    map.add_observation(points.back(), a, i);
+  }
+  cv::Mat mask = cv::Mat::zeros(64, 64, CV_8UC1);
+  mask(cv::Rect(5, 5, 15, 15)).setTo(255);
+  EXPECT_EQ(map.mark_dynamic(a, mask, 1), 1u);  // keypoint 0 came from outside the (older) mask
+  EXPECT_EQ(map.point(points[0]), nullptr);
+  EXPECT_NE(map.point(points[1]), nullptr);
+  EXPECT_EQ(map.mark_keypoints_dynamic(a, {1, 2, 7}), 2u);  // 7: no such keypoint, ignored
+  EXPECT_EQ(map.point(points[1]), nullptr);
+  EXPECT_EQ(map.point(points[2]), nullptr);
+  EXPECT_TRUE(map.keyframe(a)->is_dynamic(0) && map.keyframe(a)->is_dynamic(2));
+  EXPECT_EQ(map.mark_keypoints_dynamic(a + 100, {0}), 0u);  // a keyframe culled since
+}
+
 // A keyframe made under a carried (async) mask keeps the points it created out of tracking until
 // its own segmentation cleans them (mark_dynamic) or a newer frame's segmentation says it will not
 // come (release_awaiting); points of other keyframes are usable throughout.

@@ -331,12 +331,24 @@ def write_lists(folder: Path, request: SimRequest, path: CameraPath) -> None:
         )
 
 
+@functools.cache
+def generator_sha256() -> str:
+    """A hash of the simulator's own source (this package's modules and packaged scenes): a change
+    to how frames, masks or labels are made invalidates outputs kept by --reuse."""
+    digest = hashlib.sha256()
+    package = Path(__file__).parent
+    for path in sorted([*package.glob("*.py"), *package.glob("scenes/*.yaml")]):
+        digest.update(path.relative_to(package).as_posix().encode() + b"\0" + path.read_bytes())
+    return digest.hexdigest()
+
+
 def describe(request: SimRequest, scene: Scene) -> dict:
     """The sim.json record: everything the output depends on."""
     scenario = SCENARIOS[request.scenario]
     cast = scenario_scene(scene, scenario) if scenario.agents else scene
     return {
         "generator": "stillpoint sim",
+        "generator_sha256": generator_sha256(),
         "format_version": FORMAT_VERSION,
         "scenario": request.scenario,
         "description": scenario.description,

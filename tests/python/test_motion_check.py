@@ -1,0 +1,127 @@
+"""The instance motion check (dynamic.motion_check: instances) end to end on the simulator's
+static_people scenario: exact per-instance masks (the folder source) and exact motion labels
+(instances.json). Measured values and the table: docs/BENCHMARKS.md, "Motion check"."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from test_slam_e2e import ate, simulated, slam
+
+pytestmark = pytest.mark.slow
+
+FRAMES = 200  # the walker (instance 3) stands until frame 150 and walks from there
+WALKER = 3
+SWAYING = 1  # stands, swaying 3 cm sideways (the simulator labels this static: < 0.1 m/s)
+WALK_STARTS = 150
+# dynamic.check defaults: static evidence needs static_baseline_frames (30) of history, then
+# confirm_frames (10) of it; a used region is masked again after moving_frames (2) of moving evidence,
+# the frame completing it still tracked with it.
+CONFIRM_WINDOW = 40
+MOVING_WINDOW = 3
+
+
+@pytest.fixture(scope="module")
+def people(tmp_path_factory) -> Path:
+    return simulated(tmp_path_factory, "static_people", FRAMES)
+
+
+@pytest.fixture(scope="module")
+def runs(binary, people, tmp_path_factory) -> dict[str, Path]:
+    """No masking, every person masked (the check off), and the check on."""
+    root = tmp_path_factory.mktemp("motion_check")
+    config = people / "camera.yaml"
+    folder = [
+        "--set",
+        "dynamic.enabled=true",
+        "--set",
+        "dynamic.source=folder",
+        "--set",
+        f"dynamic.mask_folder={people / 'mask'}",
+    ]
+    variants = {
+        "unmasked": [],
+        "masked": folder,
+        "checked": [*folder, "--set", "dynamic.motion_check=instances"],
+    }
+    out = {}
+    for name, extra in variants.items():
+        out[name] = root / name
+        slam(binary, config, people, out[name], *extra)
+    return out
+
+
+def regions_by_instance(run: Path) -> dict[int, dict[int, dict]]:
+    """instance id -> frame -> the region the check labelled with it (folder masks: "mask <id>")."""
+    frames = json.loads((run / "run.json").read_text())["frames"]
+    out: dict[int, dict[int, dict]] = {}
+    for frame in frames:
+        for region in frame["motion_check"]["regions"]:
+            if region["label"].startswith("mask "):
+                out.setdefault(int(region["label"].split()[1]), {})[frame["index"]] = region
+    return out
+
+
+def moving_labels(people: Path) -> dict[int, list[int]]:
+    record = json.loads((people / "instances.json").read_text())
+    return {instance["id"]: instance["moving"] for instance in record["instances"]}
+
+
+def test_the_check_is_recorded_per_frame_and_off_by_default(runs):
+    checked = json.loads((runs["checked"] / "run.json").read_text())
+    assert yaml.safe_load(checked["config"])["dynamic"]["motion_check"] == "instances"
+    frame = checked["frames"][100]["motion_check"]
+    assert frame["instances"] == len(frame["regions"]) >= 2
+    assert frame["static"] + frame["moving"] <= frame["instances"]
+    assert frame["ms"] >= 0.0 and checked["frames"][100]["times_ms"]["extract_masked"] > 0.0
+    masked = json.loads((runs["masked"] / "run.json").read_text())
+    assert yaml.safe_load(masked["config"])["dynamic"]["motion_check"] in (
+        "off",
+        False,
+    )  # YAML 1.1 reads off as false
+    assert all(f["motion_check"] is None for f in masked["frames"])
+
+
+def test_the_walker_is_used_while_standing_and_masked_again_as_soon_as_he_walks(runs, people):
+    walker = regions_by_instance(runs["checked"])[WALKER]
+    moving = moving_labels(people)[WALKER]
+    first = min(walker)
+    judged = [i for i in walker if i >= first + CONFIRM_WINDOW]
+    correct = [i for i in judged if (walker[i]["state"] == "static") != bool(moving[i])]
+    assert len(correct) >= 0.9 * len(judged), f"{len(correct)} of {len(judged)} walker frames judged right"
+    used_after = [i for i in walker if i >= WALK_STARTS + MOVING_WINDOW + 1 and walker[i]["used"]]
+    assert not used_after, f"the walker's features were used while he walked: frames {used_after}"
+    frames = json.loads((runs["checked"] / "run.json").read_text())["frames"]
+    culled = sum(
+        f["motion_check"]["culled_points"] for f in frames[WALK_STARTS : WALK_STARTS + MOVING_WINDOW + 2]
+    )
+    assert culled > 0, "the points made from the standing walker stayed in the map when he walked"
+
+
+def test_no_moving_instance_is_used_for_longer_than_the_moving_window(runs, people):
+    labels = moving_labels(people)
+    for instance, regions in regions_by_instance(runs["checked"]).items():
+        streak = 0
+        for index in sorted(regions):
+            streak = streak + 1 if regions[index]["used"] and labels[instance][index] else 0
+            assert streak <= MOVING_WINDOW, f"instance {instance} used while moving up to frame {index}"
+
+
+def test_a_person_swaying_three_centimetres_is_kept_masked(runs):
+    # Using them made the trajectory worse than masking them (docs/BENCHMARKS.md, "Motion check"):
+    # the long baseline sees the sway.
+    swaying = regions_by_instance(runs["checked"])[SWAYING]
+    used = [i for i, region in swaying.items() if region["used"]]
+    assert len(used) <= 0.1 * len(swaying)
+
+
+def test_the_check_beats_no_masking_and_stays_with_masking_everyone(runs, people):
+    truth = people / "groundtruth.txt"
+    errors = {name: ate(truth, run / "CameraTrajectory.txt")[0] for name, run in runs.items()}
+    # Measured: unmasked 7.4 mm, masked 6.1 mm, checked 5.8 mm.
+    assert errors["checked"] < 0.9 * errors["unmasked"], errors
+    assert errors["checked"] <= 1.1 * errors["masked"], errors
