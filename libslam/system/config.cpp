@@ -53,6 +53,10 @@ void camera_ignored(const CameraOptions& camera, std::vector<std::string>& out) 
 }
 
 void dynamic_ignored(const DynamicOptions& dynamic, std::vector<std::string>& out) {
+  const bool masking = dynamic.enabled && dynamic.source != MaskSource::None;
+  if (!masking && dynamic.motion_check != MotionCheckMode::Off) {
+    out.push_back(ignored("dynamic.motion_check", "without masking (dynamic.enabled: false or source: none)"));
+  }
   if (!dynamic.enabled || dynamic.source != MaskSource::Folder) return;
   const DynamicOptions defaults;
   const std::string why = "with dynamic.source: folder (the masks are read, not computed)";

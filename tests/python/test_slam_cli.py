@@ -285,6 +285,10 @@ def test_start_frame_past_the_end_and_ignored_keys(binary, sim_tum, tmp_path: Pa
     slow_camera = slam_run(binary, sim_tum, tmp_path / "out", "--dry-run", "--set", "camera.fps=15")
     assert "the frames come at 30.0 Hz (median interval) but camera.fps is 15.0 Hz" in slow_camera.stderr
     assert "camera.fps" not in ignored.stderr  # 30 Hz frames, 30 Hz config: nothing to say
+    unmasked = slam_run(
+        binary, sim_tum, tmp_path / "out", "--dry-run", "--set", "dynamic.motion_check=instances"
+    )
+    assert "dynamic.motion_check is ignored without masking" in unmasked.stderr
 
 
 @pytest.mark.slow
