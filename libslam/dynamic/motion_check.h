@@ -24,9 +24,9 @@
 // because slow motion hides from the short one: a person swaying 3 cm (peak 0.06 m/s) moves 1 cm
 // in 5 frames, inside the threshold, but up to 5 cm in a second; measured on static_people, using
 // such a person's features made the trajectory worse than masking them (docs/BENCHMARKS.md,
-// "Motion check"), so a landmark must hold still at tracking's own tolerance for a second. Why features and not dense flow: the features are extracted anyway,
-// the depth gives the consistency test one more dimension, and the cost is a few hundred Hamming
-// distances per frame.
+// "Motion check"), so a landmark must hold still at tracking's own tolerance for a second. Why
+// features and not dense flow: the features are extracted anyway, the depth gives the consistency
+// test one more dimension, and the cost is a few hundred Hamming distances per frame.
 //
 // Hysteresis: a region is used only after confirm_frames consecutive static frames; a used region
 // is masked again after moving_frames consecutive moving frames (a never-used region at once); a
