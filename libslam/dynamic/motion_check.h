@@ -77,7 +77,7 @@ struct RegionJudgement {
   bool used = false;  // its features were given to tracking in this frame
   int area = 0;
   std::size_t features = 0, matched = 0, consistent = 0;  // against the frame baseline_frames back
-  std::size_t matched_long = 0, consistent_long = 0;     // against the frame static_baseline_frames back
+  std::size_t matched_long = 0, consistent_long = 0;      // against the frame static_baseline_frames back
 };
 
 struct CheckOutcome {

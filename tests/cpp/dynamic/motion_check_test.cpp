@@ -161,8 +161,8 @@ TEST(MotionCheck, APersonWhoStartsWalkingIsMaskedAgainAndTheKeypointsMadeFromThe
   InstanceMotionCheck check = make_check(options);
   const int start = 50;  // walks from frame 50 at 0.5 m/s
   const int frames = 65;
-  const std::vector<Step> steps =
-      run(check, Person(40), frames, [&](int i) { return i < start ? 0.0 : 0.5 * (i - start) / kFps; }, 45);
+  const std::vector<Step> steps = run(
+      check, Person(40), frames, [&](int i) { return i < start ? 0.0 : 0.5 * (i - start) / kFps; }, 45);
   ASSERT_TRUE(steps[45].usable);
   // The frame baseline_frames back still sees the person where they stood, so evidence is
   // immediate: moving_frames frames of it and the region is masked again.
