@@ -1,5 +1,6 @@
-# The instance motion check (dynamic.motion_check) on static_people, RGB-D, three noise seeds,
-# exact per-instance masks from the simulator (the folder source), deterministic (--sequential).
+# The instance motion check (dynamic.motion_check) on static_people, RGB-D, three noise seeds, and
+# on the same scene without the sway (still_people), exact per-instance masks from the simulator
+# (the folder source), deterministic (--sequential).
 # docs/BENCHMARKS.md, "Motion check", has the generation commands and the results:
 #   .venv/bin/stillpoint bench configs/bench/motion_check.yaml --out out/bench/motion_check --jobs 1
 name: motion_check
@@ -19,6 +20,10 @@ sequences:
     dataset: ../../out/bench/seq/sim_static_people_s2_tum_300
     config: ../sim_tum_rgbd.yaml
     set: {dynamic.mask_folder: ../../out/bench/seq/sim_static_people_s2_tum_300/mask}
+  - name: still_people_s0
+    dataset: ../../out/bench/seq/sim_still_people_s0_tum_300
+    config: ../sim_tum_rgbd.yaml
+    set: {dynamic.mask_folder: ../../out/bench/seq/sim_still_people_s0_tum_300/mask}
 configurations:
   - name: unmasked
     set: {dynamic.enabled: false}
@@ -28,3 +33,14 @@ configurations:
     set: {dynamic.enabled: true, dynamic.source: folder, dynamic.motion_check: instances}
   - name: checked_short
     set: {dynamic.enabled: true, dynamic.source: folder, dynamic.motion_check: instances, dynamic.check.static_baseline_frames: 5}
+  # The part with people in view (the route's last corner, frames 250-299, has none and dominates
+  # the whole-route RMSE: it moves by 5-10 mm between any two configurations).
+  - name: unmasked_250
+    set: {dynamic.enabled: false}
+    args: [--max-frames, "250"]
+  - name: masked_250
+    set: {dynamic.enabled: true, dynamic.source: folder}
+    args: [--max-frames, "250"]
+  - name: checked_250
+    set: {dynamic.enabled: true, dynamic.source: folder, dynamic.motion_check: instances}
+    args: [--max-frames, "250"]

@@ -38,37 +38,41 @@ enum class MotionCheckMode {
 const EnumNames<MotionCheckMode>& enum_names(MotionCheckMode);
 
 // Thresholds of the instance motion check (dynamic/motion_check.h says what each one decides).
+// A region's "found share": of its points of an earlier frame that project into view, those seen
+// again where a still point would be; it is compared with the background's found share at the
+// same baseline.
 struct MotionCheckOptions {
-  int baseline_frames = 5;           // a region's features are compared with this many frames back
-  int static_baseline_frames = 30;   // ... and, to be judged static, with this many (slow drift adds up)
-  int min_matches = 8;               // fewer matched features: no evidence either way
-  double static_share = 0.8;         // at least this share of matches consistent: static evidence
-  double moving_share = 0.5;         // below this share: moving evidence
+  int baseline_frames = 5;           // the earlier frame for moving evidence (and static evidence)
+  int static_baseline_frames = 30;   // static evidence also needs agreement with this many frames back
+  int min_points = 8;                // fewer points projected into view: no evidence either way
+  double static_share = 0.8;         // found share at least this x the background's: static evidence
+  double moving_share = 0.5;         // found share below this x the background's: moving evidence
   int confirm_frames = 10;           // consecutive static evidence before a region's features are used
   int moving_frames = 2;             // consecutive moving evidence before a used region is masked again
-  double max_chi2 = 7.815;           // consistency: squared residual / sigma^2 (3 dof, 95 %)
-  int max_descriptor_distance = 50;  // Hamming distance of a match
-  double ratio = 0.8;                // best / second-best distance of a match
+  double gate_px = 2.8;              // found again: within this residual norm (u, v, u_R) [px], at every level
+  int max_descriptor_distance = 50;  // Hamming distance of a feature seen again
   double min_track_overlap = 0.3;    // IoU for a region to continue a region of the previous frame
   int min_region_px = 64;            // smaller regions are not judged (they stay masked)
 
   template <class V>
   void visit(V& v) {
-    v("baseline_frames", baseline_frames,
-      Spec("compare a region's features with the frame this many back").range(1, 60));
+    v("baseline_frames", baseline_frames, Spec("compare a region's points with the frame this many back").range(1, 60));
     v("static_baseline_frames", static_baseline_frames,
       Spec("static evidence also needs agreement with the frame this many back (<= baseline_frames: not)")
           .range(1, 300));
-    v("min_matches", min_matches, Spec("matched features needed for evidence").range(1, 10000));
-    v("static_share", static_share, Spec("share of consistent matches for static evidence").range(0.0, 1.0));
-    v("moving_share", moving_share, Spec("share of consistent matches below which a region moves").range(0.0, 1.0));
+    v("min_points", min_points, Spec("points projected into view needed for evidence").range(1, 10000));
+    v("static_share", static_share,
+      Spec("found share, relative to the background's, for static evidence").range(0.0, 10.0));
+    v("moving_share", moving_share,
+      Spec("found share, relative to the background's, below which a region moves").range(0.0, 10.0));
     v("confirm_frames", confirm_frames,
       Spec("consecutive static frames before a region's features are used").range(1, 1000));
     v("moving_frames", moving_frames,
       Spec("consecutive moving frames before a used region is masked again").range(1, 1000));
-    v("max_chi2", max_chi2, Spec("consistency threshold on the squared normalised residual (3 dof)").min(0.0, true));
-    v("max_descriptor_distance", max_descriptor_distance, Spec("Hamming distance of a match").range(0, 256));
-    v("ratio", ratio, Spec("best/second-best distance ratio of a match").min(0.0, true).max(1.0));
+    v("gate_px", gate_px,
+      Spec("a point is found again within this residual norm (u, v, u_R) [px], at every pyramid level").min(0.0, true));
+    v("max_descriptor_distance", max_descriptor_distance,
+      Spec("Hamming distance of a feature seen again").range(0, 256));
     v("min_track_overlap", min_track_overlap,
       Spec("IoU for a region to continue the previous frame's").range(0.0, 1.0));
     v("min_region_px", min_region_px, Spec("smallest region judged [px]").range(1, 100000000));

@@ -48,13 +48,14 @@ std::string region_label(const MaskRegions& regions, std::size_t r, const std::v
   std::string best;
   int most = 0;
   const cv::Rect box = regions.boxes[r];
+  const int s = regions.scale;
   for (const Instance& instance : instances) {
-    if (instance.mask.size() != regions.labels.size()) continue;
+    if (instance.mask.rows < regions.labels.rows * s || instance.mask.cols < regions.labels.cols * s) continue;
     int count = 0;
     for (int y = box.y; y < box.y + box.height; ++y) {
       const int* label = regions.labels.ptr<int>(y);
-      const unsigned char* inside = instance.mask.ptr<unsigned char>(y);
-      for (int x = box.x; x < box.x + box.width; ++x) count += label[x] == static_cast<int>(r) + 1 && inside[x];
+      const unsigned char* inside = instance.mask.ptr<unsigned char>(y * s);
+      for (int x = box.x; x < box.x + box.width; ++x) count += label[x] == static_cast<int>(r) + 1 && inside[x * s];
     }
     if (count > most) {
       most = count;
@@ -64,51 +65,50 @@ std::string region_label(const MaskRegions& regions, std::size_t r, const std::v
   return best;
 }
 
-// The index of the nearest descriptor among `past`, or -1 when no match passes the thresholds.
-int best_match(const unsigned char* descriptor, const std::vector<const unsigned char*>& past,
-               const MotionCheckOptions& options) {
-  int best = std::numeric_limits<int>::max(), second = best, index = -1;
-  for (std::size_t j = 0; j < past.size(); ++j) {
-    const int distance = descriptor_distance(descriptor, past[j]);
-    if (distance < best) {
-      second = best;
-      best = distance;
-      index = static_cast<int>(j);
-    } else if (distance < second) {
-      second = distance;
-    }
-  }
-  if (index < 0 || best > options.max_descriptor_distance) return -1;
-  if (second != std::numeric_limits<int>::max() && best >= options.ratio * second) return -1;
-  return index;
-}
-
 }  // namespace
 
 int MaskRegions::at(const cv::Point2f& pixel) const {
-  const cv::Point p(cvRound(pixel.x), cvRound(pixel.y));
+  const cv::Point p(static_cast<int>(pixel.x / static_cast<float>(scale) + 0.5f),
+                    static_cast<int>(pixel.y / static_cast<float>(scale) + 0.5f));
   if (labels.empty() || p.x < 0 || p.y < 0 || p.x >= labels.cols || p.y >= labels.rows) return -1;
   return labels.at<int>(p) - 1;
 }
 
-MaskRegions mask_regions(const cv::Mat& mask, int min_area) {
+cv::Rect MaskRegions::box(std::size_t r) const {
+  const cv::Rect b = boxes[r];
+  return {b.x * scale, b.y * scale, b.width * scale, b.height * scale};
+}
+
+MaskRegions mask_regions(const cv::Mat& mask, int min_area, int scale) {
   MaskRegions out;
+  out.scale = std::max(scale, 1);
   if (mask.empty()) return out;
+  cv::Mat small = mask;
+  if (out.scale > 1) {
+    cv::resize(mask, small, cv::Size((mask.cols + out.scale - 1) / out.scale, (mask.rows + out.scale - 1) / out.scale),
+               0, 0, cv::INTER_NEAREST);
+  }
   cv::Mat components, stats, centroids;
-  const int count = cv::connectedComponentsWithStats(mask != 0, components, stats, centroids, 8, CV_32S);
+  const int count = cv::connectedComponentsWithStats(small, components, stats, centroids, 8, CV_32S);  // non-zero: set
   std::vector<int> relabel(static_cast<std::size_t>(count), 0);
   for (int c = 1; c < count; ++c) {
-    if (stats.at<int>(c, cv::CC_STAT_AREA) < min_area) continue;
-    out.area.push_back(stats.at<int>(c, cv::CC_STAT_AREA));
+    const int cells = stats.at<int>(c, cv::CC_STAT_AREA);
+    if (cells * out.scale * out.scale < min_area) continue;
+    out.cells.push_back(cells);
+    out.area.push_back(cells * out.scale * out.scale);
     out.boxes.emplace_back(stats.at<int>(c, cv::CC_STAT_LEFT), stats.at<int>(c, cv::CC_STAT_TOP),
                            stats.at<int>(c, cv::CC_STAT_WIDTH), stats.at<int>(c, cv::CC_STAT_HEIGHT));
     relabel[static_cast<std::size_t>(c)] = static_cast<int>(out.area.size());
   }
-  out.labels.create(mask.size(), CV_32S);
-  for (int y = 0; y < mask.rows; ++y) {
+  if (static_cast<int>(out.area.size()) == count - 1) {  // no component too small: the labels as they are
+    out.labels = components;
+    return out;
+  }
+  out.labels.create(small.size(), CV_32S);
+  for (int y = 0; y < small.rows; ++y) {
     const int* in = components.ptr<int>(y);
     int* to = out.labels.ptr<int>(y);
-    for (int x = 0; x < mask.cols; ++x) to[x] = relabel[static_cast<std::size_t>(in[x])];
+    for (int x = 0; x < small.cols; ++x) to[x] = relabel[static_cast<std::size_t>(in[x])];
   }
   return out;
 }
@@ -125,17 +125,18 @@ const char* to_string(RegionState state) {
   return "?";
 }
 
-InstanceMotionCheck::InstanceMotionCheck(const MotionCheckOptions& options, const PinholeCamera& camera, double bf,
-                                         std::vector<double> scales)
-    : options_(options), camera_(camera), bf_(bf), scales_(std::move(scales)) {}
+InstanceMotionCheck::InstanceMotionCheck(const MotionCheckOptions& options, const PinholeCamera& camera, double bf)
+    : options_(options), camera_(camera), bf_(bf) {}
 
 void InstanceMotionCheck::begin(std::size_t frame, const cv::Mat& mask, const std::vector<Instance>& instances) {
+  const Stopwatch time;
   frame_ = frame;
   previous_regions_ = std::move(regions_);
   previous_tracks_ = std::move(tracks_);
   regions_ = mask_regions(mask, options_.min_region_px);
   continue_tracks();
   for (std::size_t r = 0; r < regions_.size(); ++r) tracks_[r].label = region_label(regions_, r, instances);
+  begin_ms_ = time.milliseconds();
 }
 
 // Each region continues the previous region it overlaps most (IoU); a previous region claimed by a
@@ -149,7 +150,7 @@ void InstanceMotionCheck::continue_tracks() {
   for (std::size_t a = 0; a < regions_.size(); ++a) {
     for (const auto& [b, pixels] : shared[a]) {
       const double iou = static_cast<double>(pixels) /
-                         (regions_.area[a] + previous_regions_.area[static_cast<std::size_t>(b)] - pixels);
+                         (regions_.cells[a] + previous_regions_.cells[static_cast<std::size_t>(b)] - pixels);
       if (iou >= options_.min_track_overlap) pairs.push_back({iou, {a, b}});
     }
   }
@@ -171,7 +172,7 @@ void InstanceMotionCheck::continue_tracks() {
     for (const auto& [b, pixels] : shared[a]) {
       Track& from = previous_tracks_[static_cast<std::size_t>(b)];
       if (claimed[static_cast<std::size_t>(b)] ||
-          pixels < kMergedShare * previous_regions_.area[static_cast<std::size_t>(b)]) {
+          pixels < kMergedShare * previous_regions_.cells[static_cast<std::size_t>(b)]) {
         continue;
       }
       Track& to = tracks_[a];
@@ -203,42 +204,103 @@ const InstanceMotionCheck::Past* InstanceMotionCheck::reference(int frames_back)
   return best;
 }
 
-std::vector<InstanceMotionCheck::Agreement> InstanceMotionCheck::agreement(const Past* past, const SE3& T_cw,
-                                                                           const FeatureSet& features,
-                                                                           const DepthMeasurements& depth,
-                                                                           const std::vector<int>& region_of) const {
-  std::vector<Agreement> out(regions_.size());
-  if (!past) return out;
-  std::vector<const unsigned char*> descriptors;
-  descriptors.reserve(past->features.size());
-  for (const Observed& observed : past->features) descriptors.push_back(observed.descriptor);
-  for (std::size_t i = 0; i < features.size(); ++i) {
-    if (region_of[i] < 0 || !depth.has(i)) continue;
-    const int j = best_match(features.descriptors.ptr(static_cast<int>(i)), descriptors, options_);
-    if (j < 0) continue;
-    Agreement& region = out[static_cast<std::size_t>(region_of[i])];
-    ++region.matched;
-    const Eigen::Vector3d p = T_cw * past->features[static_cast<std::size_t>(j)].X_w;
-    if (p.z() <= 0.0) continue;
-    const Eigen::Vector2d uv = camera_.project_undistorted(p);
-    const double right = uv.x() - bf_ / p.z();
-    const double sigma = scales_[static_cast<std::size_t>(features.keypoints[i].octave)];
-    const double chi2 =
-        ((uv - features.undistorted[i]).squaredNorm() + std::pow(right - depth.right_u[i], 2)) / (sigma * sigma);
-    if (chi2 <= options_.max_chi2) ++region.consistent;
+// This frame's features (inside and outside the mask) in cells of the undistorted image.
+struct InstanceMotionCheck::Current {
+  static constexpr int kCell = 16;  // [px]
+  struct Entry {
+    Eigen::Vector2d uv;
+    double right_u = -1.0;
+    int level = 0;
+    const unsigned char* descriptor = nullptr;
+  };
+  int columns = 0, rows = 0;
+  std::vector<std::vector<Entry>> cells;
+  Current(cv::Size image, const std::vector<std::pair<const FeatureSet*, const DepthMeasurements*>>& sets)
+      : columns(image.width / kCell + 1),
+        rows(image.height / kCell + 1),
+        cells(static_cast<std::size_t>(columns * rows)) {
+    for (const auto& [features, depth] : sets) {
+      for (std::size_t i = 0; i < features->size(); ++i) {
+        const Eigen::Vector2d& uv = features->undistorted[i];
+        const double right = depth->has(i) ? depth->right_u[i] : -1.0;
+        if (auto* cell = at(uv)) {
+          cell->push_back({uv, right, features->keypoints[i].octave, features->descriptors.ptr(static_cast<int>(i))});
+        }
+      }
+    }
   }
+  std::vector<Entry>* at(const Eigen::Vector2d& uv) {
+    const int cx = static_cast<int>(uv.x()) / kCell, cy = static_cast<int>(uv.y()) / kCell;
+    if (uv.x() < 0 || uv.y() < 0 || cx >= columns || cy >= rows) return nullptr;
+    return &cells[static_cast<std::size_t>(cy * columns + cx)];
+  }
+};
+
+// Whether `point` is seen again where a still point would be: a feature of a neighbouring level
+// within the gate of its predicted measurement (u, v and, with depth, u_R) and within the
+// descriptor distance. `projected`: it falls inside the image in front of the camera.
+bool InstanceMotionCheck::found(const Observed& point, const SE3& T_cw, const Current& current, bool& projected) const {
+  const Eigen::Vector3d p = T_cw * point.X_w;
+  projected = false;
+  if (p.z() <= 0.0) return false;
+  const Eigen::Vector2d uv = camera_.project_undistorted(p);
+  if (uv.x() < 0 || uv.y() < 0 || uv.x() >= camera_.width() || uv.y() >= camera_.height()) return false;
+  projected = true;
+  const double right = uv.x() - bf_ / p.z();
+  const double radius = options_.gate_px;
+  const int x0 = std::max(0, static_cast<int>((uv.x() - radius) / Current::kCell));
+  const int x1 = std::min(current.columns - 1, static_cast<int>((uv.x() + radius) / Current::kCell));
+  const int y0 = std::max(0, static_cast<int>((uv.y() - radius) / Current::kCell));
+  const int y1 = std::min(current.rows - 1, static_cast<int>((uv.y() + radius) / Current::kCell));
+  for (int cy = y0; cy <= y1; ++cy) {
+    for (int cx = x0; cx <= x1; ++cx) {
+      for (const Current::Entry& entry : current.cells[static_cast<std::size_t>(cy * current.columns + cx)]) {
+        if (std::abs(entry.level - point.level) > 1) continue;
+        double chi2 = (entry.uv - uv).squaredNorm();
+        if (entry.right_u >= 0.0) chi2 += (entry.right_u - right) * (entry.right_u - right);
+        if (chi2 > radius * radius) continue;
+        if (descriptor_distance(entry.descriptor, point.descriptor) <= options_.max_descriptor_distance) return true;
+      }
+    }
+  }
+  return false;
+}
+
+std::vector<InstanceMotionCheck::Agreement> InstanceMotionCheck::agreement(const Past* past, const SE3& T_cw,
+                                                                           const Current& current) const {
+  std::vector<Agreement> out(regions_.size() + 1);
+  if (!past) return out;
+  std::map<std::int64_t, std::size_t> region_of_track;
+  for (std::size_t r = 0; r < tracks_.size(); ++r) region_of_track[tracks_[r].id] = r;
+  const auto count = [&](const Observed& point, Agreement& agreement) {
+    bool projected = false;
+    const bool seen = found(point, T_cw, current, projected);
+    agreement.projected += projected;
+    agreement.found += seen;
+  };
+  for (const Observed& point : past->features) {
+    const auto it = region_of_track.find(point.track);
+    if (it != region_of_track.end()) count(point, out[it->second]);
+  }
+  for (const Observed& point : past->background) count(point, out.back());
   return out;
 }
 
-// Static evidence needs both references to agree (the long one shows slow drift that a few
-// frames hide); either one disagreeing is moving evidence.
-InstanceMotionCheck::Evidence InstanceMotionCheck::evidence(const Agreement& recent, const Agreement& long_ago) const {
-  const auto share = [&](const Agreement& a) {
-    return a.matched >= static_cast<std::size_t>(options_.min_matches)
-               ? std::optional<double>(static_cast<double>(a.consistent) / static_cast<double>(a.matched))
-               : std::nullopt;
+// A region's found share is compared with the background's at the same baseline (what a still
+// surface scores there: repeatability, viewpoint, pose error). Static evidence needs both
+// baselines to agree (the long one shows slow drift that a few frames hide); either one well below
+// is moving evidence.
+InstanceMotionCheck::Evidence InstanceMotionCheck::evidence(const Agreement& recent, const Agreement& recent_background,
+                                                            const Agreement& long_ago,
+                                                            const Agreement& long_background) const {
+  const auto relative = [&](const Agreement& region, const Agreement& background) -> std::optional<double> {
+    if (region.projected < static_cast<std::size_t>(options_.min_points) ||
+        background.projected < static_cast<std::size_t>(options_.min_points) || background.found == 0) {
+      return std::nullopt;
+    }
+    return region.share() / background.share();
   };
-  const std::optional<double> now = share(recent), before = share(long_ago);
+  const std::optional<double> now = relative(recent, recent_background), before = relative(long_ago, long_background);
   if ((now && *now < options_.moving_share) || (before && *before < options_.moving_share)) return Evidence::Moving;
   const bool long_needed = options_.static_baseline_frames > options_.baseline_frames;
   if (now && *now >= options_.static_share && (!long_needed || (before && *before >= options_.static_share))) {
@@ -268,7 +330,8 @@ void InstanceMotionCheck::judge(Evidence evidence, Track& track, RegionJudgement
 }
 
 CheckOutcome InstanceMotionCheck::finish(const std::optional<SE3>& T_cw, const FeatureSet& features,
-                                         const DepthMeasurements& depth) {
+                                         const DepthMeasurements& depth, const FeatureSet& background,
+                                         const DepthMeasurements& background_depth) {
   const Stopwatch time;
   CheckOutcome outcome;
   outcome.regions.resize(regions_.size());
@@ -277,13 +340,17 @@ CheckOutcome InstanceMotionCheck::finish(const std::optional<SE3>& T_cw, const F
     region_of[i] = regions_.at(features.keypoints[i].pt);
     if (region_of[i] >= 0) ++outcome.regions[static_cast<std::size_t>(region_of[i])].features;
   }
-  std::vector<Agreement> recent(regions_.size()), long_ago(regions_.size());
+  std::vector<Agreement> recent(regions_.size() + 1), long_ago(regions_.size() + 1);
   if (T_cw) {
+    const Current current(cv::Size(camera_.width(), camera_.height()),
+                          {{&features, &depth}, {&background, &background_depth}});
     const Past* near = reference(options_.baseline_frames);
     const Past* far = reference(options_.static_baseline_frames);
-    recent = agreement(near, *T_cw, features, depth, region_of);
-    if (far != near) long_ago = agreement(far, *T_cw, features, depth, region_of);
+    recent = agreement(near, *T_cw, current);
+    if (far != near) long_ago = agreement(far, *T_cw, current);
   }
+  outcome.background_found = recent.back().share();
+  outcome.background_found_long = long_ago.back().share();
   for (std::size_t r = 0; r < regions_.size(); ++r) {
     RegionJudgement& judgement = outcome.regions[r];
     Track& track = tracks_[r];
@@ -291,26 +358,39 @@ CheckOutcome InstanceMotionCheck::finish(const std::optional<SE3>& T_cw, const F
     judgement.label = track.label;
     judgement.area = regions_.area[r];
     judgement.used = track.state == RegionState::Static;
-    judgement.matched = recent[r].matched;
-    judgement.consistent = recent[r].consistent;
-    judgement.matched_long = long_ago[r].matched;
-    judgement.consistent_long = long_ago[r].consistent;
-    judge(evidence(recent[r], long_ago[r]), track, judgement, outcome);
+    judgement.projected = recent[r].projected;
+    judgement.found = recent[r].found;
+    judgement.projected_long = long_ago[r].projected;
+    judgement.found_long = long_ago[r].found;
+    judge(evidence(recent[r], recent.back(), long_ago[r], long_ago.back()), track, judgement, outcome);
   }
-  if (T_cw) remember(T_cw->inverse(), features, depth, region_of);
-  outcome.milliseconds = time.milliseconds();
+  if (T_cw) remember(T_cw->inverse(), features, depth, region_of, background, background_depth);
+  outcome.milliseconds = begin_ms_ + time.milliseconds();
   return outcome;
 }
 
+// The frame's masked features with depth (with their region's track) and every
+// kBackgroundStride-th background feature with depth, fixed in the world.
 void InstanceMotionCheck::remember(const SE3& T_wc, const FeatureSet& features, const DepthMeasurements& depth,
-                                   const std::vector<int>& region_of) {
+                                   const std::vector<int>& region_of, const FeatureSet& background,
+                                   const DepthMeasurements& background_depth) {
+  constexpr std::size_t kBackgroundStride = 4;  // a quarter of the background is yardstick enough
   Past past;
   past.frame = frame_;
   past.descriptors = features.descriptors.clone();
+  past.background_descriptors = background.descriptors.clone();
+  const auto world = [&](const FeatureSet& set, const DepthMeasurements& d, std::size_t i) {
+    return T_wc * camera_.unproject_undistorted(set.undistorted[i], d.depth[i]);
+  };
   for (std::size_t i = 0; i < features.size(); ++i) {
     if (region_of[i] < 0 || !depth.has(i)) continue;
-    const Eigen::Vector3d X_c = camera_.unproject_undistorted(features.undistorted[i], depth.depth[i]);
-    past.features.push_back({past.descriptors.ptr(static_cast<int>(i)), T_wc * X_c});
+    past.features.push_back({past.descriptors.ptr(static_cast<int>(i)), world(features, depth, i),
+                             features.keypoints[i].octave, tracks_[static_cast<std::size_t>(region_of[i])].id});
+  }
+  for (std::size_t i = 0; i < background.size(); i += kBackgroundStride) {
+    if (!background_depth.has(i)) continue;
+    past.background.push_back({past.background_descriptors.ptr(static_cast<int>(i)),
+                               world(background, background_depth, i), background.keypoints[i].octave, -1});
   }
   history_.push_back(std::move(past));
   const int kept = std::max(options_.baseline_frames, options_.static_baseline_frames) + 1;

@@ -11,22 +11,29 @@
 // A region continues the previous frame's region it overlaps most (IoU >= min_track_overlap);
 // several merging into one take the least static state among them; a new region is Untested.
 //
-// Evidence, per frame, from the features extracted inside the mask (with depth): each is matched by
-// descriptor (best within max_descriptor_distance, ratio test) against the masked features of a
-// frame `baseline_frames` back, whose world positions were fixed with that frame's tracked pose.
-// The earlier world point is projected into the current frame with the current pose; the match is
-// consistent when the stereo-style residual (u, v, u_R; RGB-D depth gives u_R as elsewhere) is
-// within max_chi2 at the keypoint's level sigma -- the inlier test of tracking itself. Per region,
-// with at least min_matches matches, the share of consistent ones is measured against two frames:
-// `baseline_frames` back (5: a person starting to walk at 0.5 m/s is 8 cm away after it, so the
-// switch to moving is quick) and `static_baseline_frames` back (30). Moving evidence: either share
-// below moving_share. Static evidence: both at least static_share. The long baseline is there
-// because slow motion hides from the short one: a person swaying 3 cm (peak 0.06 m/s) moves 1 cm
-// in 5 frames, inside the threshold, but up to 5 cm in a second; measured on static_people, using
-// such a person's features made the trajectory worse than masking them (docs/BENCHMARKS.md,
-// "Motion check"), so a landmark must hold still at tracking's own tolerance for a second. Why
-// features and not dense flow: the features are extracted anyway, the depth gives the consistency
-// test one more dimension, and the cost is a few hundred Hamming distances per frame.
+// Evidence, per frame, by projection (the question tracking asks of a map point): a region's
+// points of an earlier frame (features inside the mask with depth, fixed in the world with that
+// frame's tracked pose, remembered with their region's track) are projected into the current
+// frame with the current pose; a point is found again when a feature of a neighbouring level lies
+// within gate_px of the predicted (u, v, u_R) -- RGB-D depth gives u_R as elsewhere -- with a
+// descriptor within max_descriptor_distance. A still point is found where it was predicted; a
+// moving one is not (its features are elsewhere, and a 2.8 px gate rarely meets another match).
+// Found shares depend on repeatability, viewpoint change and pose error as much as on motion, so
+// the region's share is divided by the background's at the same baseline (a quarter of the
+// features outside the mask, remembered the same way): that ratio is what the thresholds judge.
+// Matching by descriptor alone, without the projection, was tried first: across 30 frames a third
+// of the matches on a standing person were wrong (residuals > 100 px^2), so a still person rarely
+// passed (23 of 209 frames in a sway-free scene; 188 of 209 by projection).
+// Two baselines: `baseline_frames` back (5: a person starting to walk at 0.5 m/s is 8 cm away
+// after it, so the switch to moving is quick) and `static_baseline_frames` back (30). Moving
+// evidence: either ratio below moving_share. Static evidence: both at least static_share. The
+// long baseline is there because slow motion hides from the short one: a person swaying 3 cm
+// (peak 0.06 m/s) moves 1 cm in 5 frames, inside the gate, but up to 5 cm in a second. The gate is
+// the same at every pyramid level (tracking's own chi-square gate scales with the level, 2.1x at
+// level 4): with the level-scaled gate the swaying person passed more often and the trajectory got
+// worse than with people masked (docs/BENCHMARKS.md, "Motion check"). Why features and not dense
+// flow: the features are extracted anyway (in the same pass as those outside the mask), the depth
+// gives the test one more dimension, and the cost is a few hundred projections per frame.
 //
 // Hysteresis: a region is used only after confirm_frames consecutive static frames; a used region
 // is masked again after moving_frames consecutive moving frames (a never-used region at once); a
@@ -48,16 +55,21 @@
 
 namespace sp {
 
-// The masked regions of one frame: connected components of its exclusion mask.
+// The masked regions of one frame: connected components of its exclusion mask, found at 1/scale
+// of the image's resolution (a quarter of the pixels at scale 2; the mask is dilated by several
+// pixels anyway, so no region is lost).
 struct MaskRegions {
-  cv::Mat labels;  // CV_32S, 0 = not masked or too small, r + 1 = region r
-  std::vector<int> area;
-  std::vector<cv::Rect> boxes;
+  int scale = 1;
+  cv::Mat labels;               // CV_32S at 1/scale: 0 = not masked or too small, r + 1 = region r
+  std::vector<int> cells;       // label pixels per region
+  std::vector<int> area;        // image pixels per region (cells x scale^2)
+  std::vector<cv::Rect> boxes;  // in label pixels
   std::size_t size() const { return area.size(); }
-  int at(const cv::Point2f& pixel) const;  // the region at a pixel, -1 for none
+  int at(const cv::Point2f& pixel) const;  // the region at an image pixel, -1 for none
+  cv::Rect box(std::size_t r) const;       // in image pixels
 };
-// Regions of at least `min_area` pixels (smaller components are left unlabelled).
-MaskRegions mask_regions(const cv::Mat& mask, int min_area);
+// Regions of at least `min_area` image pixels (smaller components are left unlabelled).
+MaskRegions mask_regions(const cv::Mat& mask, int min_area, int scale = 2);
 
 enum class RegionState { Untested, Static, Moving };
 const char* to_string(RegionState state);
@@ -76,22 +88,23 @@ struct RegionJudgement {
   RegionState state = RegionState::Untested;
   bool used = false;  // its features were given to tracking in this frame
   int area = 0;
-  std::size_t features = 0, matched = 0, consistent = 0;  // against the frame baseline_frames back
-  std::size_t matched_long = 0, consistent_long = 0;      // against the frame static_baseline_frames back
+  std::size_t features = 0;
+  // Its points of the frame baseline_frames back projected into view, and found where a still
+  // point would be; the same against static_baseline_frames back.
+  std::size_t projected = 0, found = 0, projected_long = 0, found_long = 0;
 };
 
 struct CheckOutcome {
   std::vector<RegionJudgement> regions;
-  std::vector<KeyframeKeypoints> cull;  // keypoints of regions that turned moving in this frame
-  double milliseconds = 0.0;
+  double background_found = 0.0, background_found_long = 0.0;  // the yardstick: the background's found share
+  std::vector<KeyframeKeypoints> cull;                         // keypoints of regions that turned moving in this frame
+  double milliseconds = 0.0;                                   // begin() and finish() of the frame
 };
 
 class InstanceMotionCheck {
  public:
-  // scales: the pyramid's scale per level (a keypoint's sigma); bf: fx x baseline (the virtual
-  // right camera of RGB-D or the stereo rig's).
-  InstanceMotionCheck(const MotionCheckOptions& options, const PinholeCamera& camera, double bf,
-                      std::vector<double> scales);
+  // bf: fx x baseline (the virtual right camera of RGB-D or the stereo rig's).
+  InstanceMotionCheck(const MotionCheckOptions& options, const PinholeCamera& camera, double bf);
 
   // Before tracking frame `frame`: its regions (from `mask`, non-zero = masked) continue the
   // previous frame's; `instances`: the segmentation the mask came from (labels only).
@@ -101,9 +114,11 @@ class InstanceMotionCheck {
   bool usable(int region) const;
   // A keyframe made from the current frame holds these keypoints of region r.
   void attach(int region, KeyframeKeypoints keypoints);
-  // After tracking: the frame's pose (nullopt: not tracked) and the features extracted inside its
-  // mask with their depth. Updates the regions' states.
-  CheckOutcome finish(const std::optional<SE3>& T_cw, const FeatureSet& features, const DepthMeasurements& depth);
+  // After tracking: the frame's pose (nullopt: not tracked), the features extracted inside its mask
+  // and those outside it (the background's agreement is the yardstick), with their depth.
+  // Updates the regions' states.
+  CheckOutcome finish(const std::optional<SE3>& T_cw, const FeatureSet& features, const DepthMeasurements& depth,
+                      const FeatureSet& background, const DepthMeasurements& background_depth);
 
  private:
   struct Track {
@@ -113,33 +128,40 @@ class InstanceMotionCheck {
     std::vector<KeyframeKeypoints> attached;
     std::string label;
   };
-  struct Observed {  // a masked feature of a tracked frame, fixed in the world
+  struct Observed {  // a feature of a tracked frame, fixed in the world
     const unsigned char* descriptor = nullptr;
     Eigen::Vector3d X_w = Eigen::Vector3d::Zero();
+    int level = 0;
+    std::int64_t track = -1;  // the region's track; -1 for the background
   };
   struct Past {
     std::size_t frame = 0;
-    cv::Mat descriptors;  // owns the rows `features` point into
-    std::vector<Observed> features;
+    cv::Mat descriptors, background_descriptors;  // own the rows the features point into
+    std::vector<Observed> features, background;
   };
-  void continue_tracks();
-  struct Agreement {  // of one region's features with one earlier frame
-    std::size_t matched = 0, consistent = 0;
+  struct Agreement {  // of one region's (or the background's) points of an earlier frame with this one
+    std::size_t projected = 0, found = 0;
+    double share() const { return projected ? static_cast<double>(found) / static_cast<double>(projected) : 0.0; }
   };
+  struct Current;  // this frame's features, gridded for the search by projection
   enum class Evidence { None, Static, Moving };
+  void continue_tracks();
   const Past* reference(int frames_back) const;  // the newest remembered frame at least that far back
-  std::vector<Agreement> agreement(const Past* past, const SE3& T_cw, const FeatureSet& features,
-                                   const DepthMeasurements& depth, const std::vector<int>& region_of) const;
-  Evidence evidence(const Agreement& recent, const Agreement& long_ago) const;
+  bool found(const Observed& point, const SE3& T_cw, const Current& current, bool& projected) const;
+  // Per region (by index), then the background (last).
+  std::vector<Agreement> agreement(const Past* past, const SE3& T_cw, const Current& current) const;
+  Evidence evidence(const Agreement& recent, const Agreement& recent_background, const Agreement& long_ago,
+                    const Agreement& long_background) const;
   void judge(Evidence evidence, Track& track, RegionJudgement& judgement, CheckOutcome& outcome) const;
   void remember(const SE3& T_wc, const FeatureSet& features, const DepthMeasurements& depth,
-                const std::vector<int>& region_of);
+                const std::vector<int>& region_of, const FeatureSet& background,
+                const DepthMeasurements& background_depth);
 
   MotionCheckOptions options_;
   PinholeCamera camera_;
   double bf_;
-  std::vector<double> scales_;
   std::size_t frame_ = 0;
+  double begin_ms_ = 0.0;  // the current frame's begin()
   MaskRegions regions_, previous_regions_;
   std::vector<Track> tracks_, previous_tracks_;
   std::int64_t next_track_ = 0;

@@ -238,18 +238,19 @@ struct CellGrid {
 }  // namespace
 
 void OrbExtractor::detect_strong(const cv::Mat& padded, int level, const cv::Mat& mask, std::vector<cv::KeyPoint>& out,
-                                 std::size_t& masked_out) const {
+                                 std::size_t& masked_out, std::vector<cv::KeyPoint>* excluded) const {
   const cv::Size size(padded.cols - 2 * kPad, padded.rows - 2 * kPad);
   const float scale = static_cast<float>(scales_[static_cast<std::size_t>(level)]);
   // FAST leaves out the 3-pixel border it needs itself, so no corner comes from the padding.
   std::vector<cv::KeyPoint> corners;
   cv::FAST(padded(cv::Rect(kPad, kPad, size.width, size.height)), corners, options_.ini_fast, true);
   for (const cv::KeyPoint& corner : corners) {
-    if (excluded_at_level0(mask, corner, scale)) {
-      ++masked_out;
-    } else {
+    if (!excluded_at_level0(mask, corner, scale)) {
       out.push_back(corner);
+      continue;
     }
+    ++masked_out;
+    if (excluded) excluded->push_back(corner);
   }
 }
 
@@ -293,13 +294,9 @@ void OrbExtractor::detect_weak(const cv::Mat& padded, int level, const cv::Mat& 
   }
 }
 
-namespace {
-
-// One pyramid level while it is being processed.
-struct LevelWork {
-  cv::Mat image;                      // the level, unpadded
-  cv::Mat padded;                     // reflected by kPad on every side
-  cv::Mat blurred;                    // the padded level blurred for descriptors
+// The corners of one side of the mask at one level (outside: the features; inside: the features on
+// excluded pixels, when asked for).
+struct OrbExtractor::SideWork {
   std::vector<cv::KeyPoint> corners;  // strong corners, then (when needed) weak ones
   std::size_t strong_count = 0;
   std::size_t masked_out = 0;
@@ -308,11 +305,74 @@ struct LevelWork {
   cv::Mat descriptors;
 };
 
+// One pyramid level while it is being processed.
+struct OrbExtractor::LevelWork {
+  cv::Mat image;    // the level, unpadded
+  cv::Mat padded;   // reflected by kPad on every side
+  cv::Mat blurred;  // the padded level blurred for descriptors
+  SideWork outside, inside;
+};
+
+namespace {
+
+int scaled_quota(int quota, double share) { return static_cast<int>(std::lround(quota * std::min(share, 1.0))); }
+
 }  // namespace
 
+void OrbExtractor::describe(const cv::Mat& padded, const cv::Mat& blurred, int level, SideWork& side) const {
+  const float scale = static_cast<float>(scales_[static_cast<std::size_t>(level)]);
+  side.descriptors.create(static_cast<int>(side.kept.size()), kDescriptorBytes, CV_8UC1);
+  for (int index : side.kept) {
+    cv::KeyPoint keypoint = side.corners[static_cast<std::size_t>(index)];
+    const cv::Point centre(cvRound(keypoint.pt.x) + kPad, cvRound(keypoint.pt.y) + kPad);
+    keypoint.angle = intensity_centroid_angle(padded, centre, disc_extent_);
+    const int degrees = cvRound(keypoint.angle) % kAngleSteps;
+    steered_brief(blurred, centre, rotated_patterns_[static_cast<std::size_t>(degrees)],
+                  side.descriptors.ptr(static_cast<int>(side.keypoints.size())));
+    keypoint.octave = level;
+    keypoint.size = kPatchSize * scale;
+    keypoint.pt = keypoint.pt * scale;
+    side.keypoints.push_back(keypoint);
+  }
+}
+
+FeatureSet OrbExtractor::assemble(std::vector<LevelWork>& work, bool inside) const {
+  FeatureSet features;
+  std::vector<cv::Mat> descriptor_blocks;
+  for (LevelWork& w : work) {
+    SideWork& side = inside ? w.inside : w.outside;
+    features.masked_out += side.masked_out;
+    features.keypoints.insert(features.keypoints.end(), side.keypoints.begin(), side.keypoints.end());
+    if (!side.descriptors.empty()) descriptor_blocks.push_back(side.descriptors);
+    features.pyramid.push_back(w.image);
+  }
+  if (descriptor_blocks.empty()) {
+    features.descriptors.create(0, kDescriptorBytes, CV_8UC1);
+  } else {
+    cv::vconcat(descriptor_blocks, features.descriptors);
+  }
+  features.undistorted.reserve(features.keypoints.size());
+  for (const cv::KeyPoint& keypoint : features.keypoints) {
+    features.undistorted.push_back(camera_.undistort_point({keypoint.pt.x, keypoint.pt.y}));
+  }
+  return features;
+}
+
 FeatureSet OrbExtractor::extract(const cv::Mat& grey, const ExclusionMask& mask, double quota_share) const {
+  return extract_sides(grey, mask, quota_share, std::nullopt).first;
+}
+
+std::pair<FeatureSet, FeatureSet> OrbExtractor::extract_both(const cv::Mat& grey, const ExclusionMask& mask,
+                                                             double inside_share) const {
+  return extract_sides(grey, mask, 1.0, inside_share);
+}
+
+std::pair<FeatureSet, FeatureSet> OrbExtractor::extract_sides(const cv::Mat& grey, const ExclusionMask& mask,
+                                                              double quota_share,
+                                                              std::optional<double> inside_share) const {
   if (grey.type() != CV_8UC1) throw Error("ORB extraction needs an 8-bit single-channel image");
   if (!mask.empty() && mask.size() != grey.size()) throw Error("the exclusion mask must have the image's size");
+  const bool inside = inside_share.has_value() && !mask.empty();
   int levels = 0;
   while (levels < options_.levels &&
          std::min(grey.cols, grey.rows) / scales_[static_cast<std::size_t>(levels)] >= kPatchSize) {
@@ -332,70 +392,50 @@ FeatureSet OrbExtractor::extract(const cv::Mat& grey, const ExclusionMask& mask,
                    cv::INTER_LINEAR);
       }
       cv::copyMakeBorder(w.image, w.padded, kPad, kPad, kPad, kPad, cv::BORDER_REFLECT_101);
-      detect_strong(w.padded, level, mask.pixels(), w.corners, w.masked_out);
-      w.strong_count = w.corners.size();
+      detect_strong(w.padded, level, mask.pixels(), w.outside.corners, w.outside.masked_out,
+                    inside ? &w.inside.corners : nullptr);
+      w.outside.strong_count = w.outside.corners.size();
+      w.inside.strong_count = w.inside.corners.size();
     }
   });
-  int carried = 0;  // quota a previous level could not fill
+  int carried = 0, carried_inside = 0;  // quota a previous level could not fill
   for (int level = 0; level < levels; ++level) {
     LevelWork& w = work[static_cast<std::size_t>(level)];
-    const int quota =
-        static_cast<int>(std::lround(quotas_[static_cast<std::size_t>(level)] * std::min(quota_share, 1.0))) + carried;
-    w.kept = distribute(w.corners, w.image.size(), quota);
-    if (static_cast<int>(w.kept.size()) < quota) {
+    SideWork& out = w.outside;
+    const int quota = scaled_quota(quotas_[static_cast<std::size_t>(level)], quota_share) + carried;
+    out.kept = distribute(out.corners, w.image.size(), quota);
+    if (static_cast<int>(out.kept.size()) < quota) {
       // Too few strong corners: the weak pass fills empty cells, and its corners fill what is left.
       std::vector<cv::KeyPoint> weak;
-      detect_weak(w.padded, level, mask.pixels(), w.corners, weak, w.masked_out);
-      const std::vector<int> extra = distribute(weak, w.image.size(), quota - static_cast<int>(w.kept.size()));
-      for (int index : extra) w.kept.push_back(static_cast<int>(w.strong_count) + index);
-      w.corners.insert(w.corners.end(), weak.begin(), weak.end());
+      detect_weak(w.padded, level, mask.pixels(), out.corners, weak, out.masked_out);
+      const std::vector<int> extra = distribute(weak, w.image.size(), quota - static_cast<int>(out.kept.size()));
+      for (int index : extra) out.kept.push_back(static_cast<int>(out.strong_count) + index);
+      out.corners.insert(out.corners.end(), weak.begin(), weak.end());
     }
-    carried = quota - static_cast<int>(w.kept.size());
+    carried = quota - static_cast<int>(out.kept.size());
+    if (!inside) continue;
+    // Inside the mask: strong corners only (a weak pass there would search every cell outside it).
+    const int inside_quota = scaled_quota(quotas_[static_cast<std::size_t>(level)], *inside_share) + carried_inside;
+    w.inside.kept = distribute(w.inside.corners, w.image.size(), inside_quota);
+    carried_inside = inside_quota - static_cast<int>(w.inside.kept.size());
   }
   cv::parallel_for_(cv::Range(0, levels), [&](const cv::Range& range) {
     for (int level = range.start; level < range.end; ++level) {
       LevelWork& w = work[static_cast<std::size_t>(level)];
-      if (w.kept.empty()) continue;
+      if (w.outside.kept.empty() && w.inside.kept.empty()) continue;
       // Blurring the level and then padding it by reflection equals blurring the padded level
       // (the kernel is symmetric), on fewer pixels.
       cv::Mat blurred_level;
       cv::GaussianBlur(w.image, blurred_level, cv::Size(kBlurSize, kBlurSize), kBlurSigma, kBlurSigma,
                        cv::BORDER_REFLECT_101);
       cv::copyMakeBorder(blurred_level, w.blurred, kPad, kPad, kPad, kPad, cv::BORDER_REFLECT_101);
-      const float scale = static_cast<float>(scales_[static_cast<std::size_t>(level)]);
-      w.descriptors.create(static_cast<int>(w.kept.size()), kDescriptorBytes, CV_8UC1);
-      for (int index : w.kept) {
-        cv::KeyPoint keypoint = w.corners[static_cast<std::size_t>(index)];
-        const cv::Point centre(cvRound(keypoint.pt.x) + kPad, cvRound(keypoint.pt.y) + kPad);
-        keypoint.angle = intensity_centroid_angle(w.padded, centre, disc_extent_);
-        const int degrees = cvRound(keypoint.angle) % kAngleSteps;
-        steered_brief(w.blurred, centre, rotated_patterns_[static_cast<std::size_t>(degrees)],
-                      w.descriptors.ptr(static_cast<int>(w.keypoints.size())));
-        keypoint.octave = level;
-        keypoint.size = kPatchSize * scale;
-        keypoint.pt = keypoint.pt * scale;
-        w.keypoints.push_back(keypoint);
-      }
+      describe(w.padded, w.blurred, level, w.outside);
+      describe(w.padded, w.blurred, level, w.inside);
     }
   });
-  FeatureSet features;
-  std::vector<cv::Mat> descriptor_blocks;
-  for (LevelWork& w : work) {
-    features.masked_out += w.masked_out;
-    features.keypoints.insert(features.keypoints.end(), w.keypoints.begin(), w.keypoints.end());
-    if (!w.descriptors.empty()) descriptor_blocks.push_back(w.descriptors);
-    features.pyramid.push_back(w.image);
-  }
-  if (descriptor_blocks.empty()) {
-    features.descriptors.create(0, kDescriptorBytes, CV_8UC1);
-  } else {
-    cv::vconcat(descriptor_blocks, features.descriptors);
-  }
-  features.undistorted.reserve(features.keypoints.size());
-  for (const cv::KeyPoint& keypoint : features.keypoints) {
-    features.undistorted.push_back(camera_.undistort_point({keypoint.pt.x, keypoint.pt.y}));
-  }
-  return features;
+  FeatureSet outside_features = assemble(work, false);
+  FeatureSet inside_features = inside ? assemble(work, true) : FeatureSet{};
+  return {std::move(outside_features), std::move(inside_features)};
 }
 
 }  // namespace sp

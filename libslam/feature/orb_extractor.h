@@ -22,6 +22,8 @@
 // disc so that any rotation stays in the patch. (ORB's learned pattern is not copied.)
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
+#include <optional>
+#include <utility>
 #include <vector>
 
 #include "camera/pinhole.h"
@@ -52,6 +54,12 @@ class OrbExtractor {
   // grey: CV_8UC1 of the camera's size. mask: empty, or the image's size. quota_share: the share
   // of orb.n_features to keep (every level's quota scaled), e.g. for a region of the image.
   FeatureSet extract(const cv::Mat& grey, const ExclusionMask& mask = {}, double quota_share = 1.0) const;
+  // Both sides of a mask in one pass (one pyramid, one FAST pass per level): first exactly what
+  // extract(grey, mask) gives, second the features on the excluded pixels with `inside_share` of
+  // the quota, from strong corners only (no weak pass inside the mask); its masked_out counts the
+  // corners outside. An empty mask gives an empty second set.
+  std::pair<FeatureSet, FeatureSet> extract_both(const cv::Mat& grey, const ExclusionMask& mask,
+                                                 double inside_share) const;
 
   // The orientation [deg] the extractor gives a keypoint at `centre` of a level image.
   float orientation(const cv::Mat& grey, cv::Point centre) const;
@@ -61,8 +69,15 @@ class OrbExtractor {
   const OrbOptions& options() const { return options_; }
 
  private:
+  struct SideWork;   // one side of the mask at one level
+  struct LevelWork;  // one pyramid level while it is processed
+  std::pair<FeatureSet, FeatureSet> extract_sides(const cv::Mat& grey, const ExclusionMask& mask, double quota_share,
+                                                  std::optional<double> inside_share) const;
+  void describe(const cv::Mat& padded, const cv::Mat& blurred, int level, SideWork& side) const;
+  FeatureSet assemble(std::vector<LevelWork>& work, bool inside) const;
+  // excluded: when given, receives the corners on excluded pixels.
   void detect_strong(const cv::Mat& padded, int level, const cv::Mat& mask, std::vector<cv::KeyPoint>& out,
-                     std::size_t& masked_out) const;
+                     std::size_t& masked_out, std::vector<cv::KeyPoint>* excluded = nullptr) const;
   void detect_weak(const cv::Mat& padded, int level, const cv::Mat& mask, const std::vector<cv::KeyPoint>& strong,
                    std::vector<cv::KeyPoint>& out, std::size_t& masked_out) const;
 

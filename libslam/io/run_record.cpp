@@ -36,16 +36,18 @@ ordered_json motion_check_json(const std::optional<MotionCheckRecord>& check) {
                        {"used", region.used},
                        {"area", region.area},
                        {"features", region.features},
-                       {"matched", region.matched},
-                       {"consistent", region.consistent},
-                       {"matched_long", region.matched_long},
-                       {"consistent_long", region.consistent_long}});
+                       {"projected", region.projected},
+                       {"found", region.found},
+                       {"projected_long", region.projected_long},
+                       {"found_long", region.found_long}});
   }
   return {{"instances", check->regions.size()},
           {"static", judged_static},
           {"moving", judged_moving},
           {"used_features", check->used_features},
           {"culled_points", check->culled_points},
+          {"background_found", check->background_found},
+          {"background_found_long", check->background_found_long},
           {"ms", check->ms},
           {"regions", regions}};
 }
@@ -76,7 +78,7 @@ ordered_json frame_json(const FrameRecord& r) {
            {{"segment", r.segment_ms},
             {"mask", r.mask_ms},
             {"extract", r.extract_ms},
-            {"extract_masked", r.masked_extract_ms},
+            {"depth_masked", r.masked_depth_ms},
             {"depth", r.depth_ms},
             {"track", r.track_ms},
             {"track_motion", r.motion_ms},

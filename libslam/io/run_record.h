@@ -40,15 +40,17 @@ struct RegionRecord {
   std::string state;  // untested, static, moving (after this frame)
   bool used = false;  // its features were given to tracking
   int area = 0;
-  std::size_t features = 0, matched = 0, consistent = 0;  // matches with the frame baseline_frames back
-  std::size_t matched_long = 0, consistent_long = 0;      // with the frame static_baseline_frames back
+  // Its points of the frame baseline_frames back projected into view and found where a still
+  // point would be; the same against static_baseline_frames back.
+  std::size_t features = 0, projected = 0, found = 0, projected_long = 0, found_long = 0;
 };
 
 // The motion check of one frame (null in run.json when the check is off).
 struct MotionCheckRecord {
   std::vector<RegionRecord> regions;
-  std::size_t used_features = 0;  // features inside the mask given to tracking
-  std::size_t culled_points = 0;  // map points erased because their region turned moving
+  std::size_t used_features = 0;                               // features inside the mask given to tracking
+  std::size_t culled_points = 0;                               // map points erased because their region turned moving
+  double background_found = 0.0, background_found_long = 0.0;  // the background's found share (the yardstick)
   double ms = 0.0;
 };
 
@@ -68,7 +70,7 @@ struct FrameRecord {
   std::optional<MotionCheckRecord> motion_check;
   double segment_ms = 0;  // the segmentation that arrived at this frame (its own frame's when sync)
   double mask_ms = 0, extract_ms = 0, depth_ms = 0, track_ms = 0, map_ms = 0, total_ms = 0;
-  double masked_extract_ms = 0;  // the motion check's features inside the mask, with their depth
+  double masked_depth_ms = 0;  // the depth of the motion check's features inside the mask
   // Inside track_ms: motion-model search, reference fallback, local-map search, pose optimisations,
   // map update (under the exclusive lock); the map locks' wait and hold times; the local map's size.
   double motion_ms = 0, reference_ms = 0, local_map_ms = 0, optimise_ms = 0, update_ms = 0;

@@ -63,16 +63,16 @@ DepthMeasurements FramePreparation::depth_of(const FeatureSet& features, const F
                          : rgbd_measurements(features, frame.depth, depth_model_);
 }
 
-// The features inside the mask, at the density of those outside it: the share of the quota is
-// the masked area over the unmasked (capped at the whole quota).
-void FramePreparation::extract_masked(const cv::Mat& grey, const ExclusionMask& exclusion, const Frame& frame,
-                                      const FeatureSet& right, PreparedFrame& out) const {
+// The features outside the mask and, with the motion check, those inside it in the same pass, at
+// the density of those outside: the inside share of the quota is the masked area over the
+// unmasked (capped at the whole quota).
+FeatureSet FramePreparation::extract(const cv::Mat& grey, const ExclusionMask& exclusion, PreparedFrame& out) const {
   constexpr double kMinUnmasked = 0.05;  // the share's denominator stays finite when a person fills the view
+  if (!motion_check_ || exclusion.empty()) return extractor_.extract(grey, exclusion);
   const double masked = exclusion.excluded_fraction();
-  if (masked <= 0.0) return;
-  const ExclusionMask inside(exclusion.pixels() == 0);
-  out.masked_features = extractor_.extract(grey, inside, masked / std::max(1.0 - masked, kMinUnmasked));
-  out.masked_depth = depth_of(out.masked_features, frame, right);
+  auto [outside, inside] = extractor_.extract_both(grey, exclusion, masked / std::max(1.0 - masked, kMinUnmasked));
+  out.masked_features = std::move(inside);
+  return std::move(outside);
 }
 
 PreparedFrame FramePreparation::process(const Frame& frame) const {
@@ -91,16 +91,16 @@ PreparedFrame FramePreparation::process(const Frame& frame) const {
   tracking.mask_pending = hold_late_points_ && masker_ && record.mask_frame >= 0 &&
                           static_cast<std::size_t>(record.mask_frame) < frame.index;
   const Stopwatch extract_time;
-  tracking.features = extractor_.extract(grey, exclusion);
+  tracking.features = extract(grey, exclusion, out);
   const FeatureSet right_features = geometry_.rig ? extractor_.extract(right) : FeatureSet{};
   record.extract_ms = extract_time.milliseconds();
   const Stopwatch depth_time;
   tracking.depth = depth_of(tracking.features, frame, right_features);
   record.depth_ms = depth_time.milliseconds();
-  if (motion_check_ && !exclusion.empty()) {
+  if (!out.masked_features.keypoints.empty()) {
     const Stopwatch masked_time;
-    extract_masked(grey, exclusion, frame, right_features, out);
-    record.masked_extract_ms = masked_time.milliseconds();
+    out.masked_depth = depth_of(out.masked_features, frame, right_features);
+    record.masked_depth_ms = masked_time.milliseconds();
   }
   record.features = tracking.features.size();
   record.masked_corners = tracking.features.masked_out;

@@ -45,8 +45,7 @@ class FramePreparation {
  private:
   void mask(const Frame& frame, const cv::Mat& grey, PreparedFrame& out, ExclusionMask& mask) const;
   DepthMeasurements depth_of(const FeatureSet& features, const Frame& frame, const FeatureSet& right) const;
-  void extract_masked(const cv::Mat& grey, const ExclusionMask& exclusion, const Frame& frame, const FeatureSet& right,
-                      PreparedFrame& out) const;
+  FeatureSet extract(const cv::Mat& grey, const ExclusionMask& exclusion, PreparedFrame& out) const;
 
   const RunGeometry& geometry_;
   const OrbExtractor& extractor_;

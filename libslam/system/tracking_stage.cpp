@@ -17,7 +17,7 @@ TrackingStage::TrackingStage(const SlamConfig& config, const RunGeometry& geomet
       poses_(poses),
       masker_(masker) {
   if (masker && config.dynamic.motion_check != MotionCheckMode::Off) {
-    check_.emplace(config.dynamic.check_options, geometry.camera, geometry.model.bf, scales);
+    check_.emplace(config.dynamic.check_options, geometry.camera, geometry.model.bf);
   }
 }
 
@@ -60,21 +60,24 @@ std::vector<int> TrackingStage::use_static_regions(PreparedFrame& frame) {
 }
 
 MotionCheckRecord TrackingStage::finish_check(const PreparedFrame& frame, const TrackResult& result,
-                                              std::size_t background, const std::vector<int>& used_regions) {
+                                              const Background& background, const std::vector<int>& used_regions) {
   if (result.new_keyframe != kNoId && !used_regions.empty()) {
     std::map<int, std::vector<int>> keypoints_of;  // region -> the keyframe's keypoints from it
     for (std::size_t j = 0; j < used_regions.size(); ++j) {
-      keypoints_of[used_regions[j]].push_back(static_cast<int>(background + j));
+      keypoints_of[used_regions[j]].push_back(static_cast<int>(background.features.size() + j));
     }
     for (auto& [region, keypoints] : keypoints_of) {
       check_->attach(region, {result.map, result.new_keyframe, std::move(keypoints)});
     }
   }
   const std::optional<SE3> pose = result.state == TrackingState::Ok ? std::optional<SE3>(result.T_cw) : std::nullopt;
-  const CheckOutcome outcome = check_->finish(pose, frame.masked_features, frame.masked_depth);
+  const CheckOutcome outcome =
+      check_->finish(pose, frame.masked_features, frame.masked_depth, background.features, background.depth);
   MotionCheckRecord record;
   record.used_features = used_regions.size();
   record.ms = outcome.milliseconds;
+  record.background_found = outcome.background_found;
+  record.background_found_long = outcome.background_found_long;
   for (const KeyframeKeypoints& cull : outcome.cull) {
     if (cull.map >= atlas_.size()) continue;
     Map& map = atlas_.map(cull.map);
@@ -83,8 +86,8 @@ MotionCheckRecord TrackingStage::finish_check(const PreparedFrame& frame, const 
   }
   for (const RegionJudgement& region : outcome.regions) {
     record.regions.push_back({region.track, region.label, to_string(region.state), region.used, region.area,
-                              region.features, region.matched, region.consistent, region.matched_long,
-                              region.consistent_long});
+                              region.features, region.projected, region.found, region.projected_long,
+                              region.found_long});
   }
   return record;
 }
@@ -169,6 +172,10 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
   frame.tracking.mapping_queue = mapping_queue;
   const bool frame_mask_pending = frame.tracking.mask_pending;
   const std::size_t background = frame.tracking.features.size();
+  // The check's yardstick: the features outside the mask (copies of the headers; appending
+  // replaces the frame's descriptor matrix, it does not write into this one).
+  const FeatureSet background_features = check_ ? frame.tracking.features : FeatureSet{};
+  const DepthMeasurements background_depth = check_ ? frame.tracking.depth : DepthMeasurements{};
   const std::vector<int> used_regions = check_ ? use_static_regions(frame) : std::vector<int>{};
   if (keep_views_) {
     out.view.emplace();
@@ -180,7 +187,9 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
   const Stopwatch time;
   const TrackResult result = tracker_.track(std::move(frame.tracking), atlas_);
   record.track_ms = time.milliseconds();
-  if (check_) record.motion_check = finish_check(frame, result, background, used_regions);
+  if (check_) {
+    record.motion_check = finish_check(frame, result, {background_features, background_depth}, used_regions);
+  }
   record_times(result.times, record);
   if (result.new_map) ++losses_;
   record.state = to_string(result.state);

@@ -66,7 +66,11 @@ class TrackingStage {
   // features of confirmed static ones join the frame's features (their regions, in order).
   std::vector<int> use_static_regions(PreparedFrame& frame);
   // After tracking: the check's evidence; keypoints of regions that turned moving leave the map.
-  MotionCheckRecord finish_check(const PreparedFrame& frame, const TrackResult& result, std::size_t background,
+  struct Background {  // the frame's features outside the mask
+    const FeatureSet& features;
+    const DepthMeasurements& depth;
+  };
+  MotionCheckRecord finish_check(const PreparedFrame& frame, const TrackResult& result, const Background& background,
                                  const std::vector<int>& used_regions);
   void release_awaiting(const PreparedFrame& frame);
   void place(const TrackResult& result, const Timestamp& stamp);

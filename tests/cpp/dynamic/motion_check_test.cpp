@@ -38,13 +38,65 @@ struct Person {
   }
 };
 
-// One frame: the camera at x = 1 cm per frame, the person offset by `shift` (world x).
+// The still background: a wall of points 5 m ahead, each with its own descriptor.
+const Person& wall() {
+  static const Person points = [] {
+    Person p(0, 99);
+    std::mt19937 rng(99);
+    std::uniform_int_distribution<int> byte(0, 255);
+    p.descriptors.create(96, OrbExtractor::kDescriptorBytes, CV_8UC1);
+    for (int i = 0; i < 96; ++i) {
+      p.points.emplace_back(-3.0 + 6.0 * (i % 12) / 11.0, -2.0 + 4.0 * (i / 12) / 7.0, 5.0);
+      for (int b = 0; b < OrbExtractor::kDescriptorBytes; ++b) p.descriptors.at<unsigned char>(i, b) = byte(rng);
+    }
+    return p;
+  }();
+  return points;
+}
+
+// One frame: the camera at x = 1 cm per frame, the person offset by `shift` (world x), and the
+// wall's points outside the person's mask.
 struct Frame {
   SE3 T_cw = SE3::Identity();
-  FeatureSet features;
-  DepthMeasurements depth;
+  FeatureSet features, background;
+  DepthMeasurements depth, background_depth;
   cv::Mat mask;
 };
+
+// Appends the projections of `points` (rows `rows` of their descriptors) seen from T_cw.
+void add_views(const SE3& T_cw, const std::vector<Eigen::Vector3d>& points, const cv::Mat& descriptors,
+               const std::vector<int>& rows, FeatureSet& features, DepthMeasurements& depth) {
+  const PinholeCamera cam = camera();
+  cv::Mat kept;
+  for (int i : rows) {
+    const Eigen::Vector3d p = T_cw * points[static_cast<std::size_t>(i)];
+    const Eigen::Vector2d uv = cam.project_undistorted(p);
+    cv::KeyPoint keypoint(cv::Point2f(static_cast<float>(uv.x()), static_cast<float>(uv.y())), 31.0f);
+    keypoint.octave = 0;
+    features.keypoints.push_back(keypoint);
+    features.undistorted.push_back(uv);
+    depth.depth.push_back(static_cast<float>(p.z()));
+    depth.right_u.push_back(static_cast<float>(uv.x() - kBf / p.z()));
+    kept.push_back(descriptors.row(i));
+  }
+  if (features.descriptors.empty()) {
+    features.descriptors = kept;
+  } else if (!kept.empty()) {
+    cv::vconcat(features.descriptors, kept, features.descriptors);
+  }
+}
+
+void add_background(Frame& frame) {
+  const PinholeCamera cam = camera();
+  std::vector<int> rows;
+  for (std::size_t i = 0; i < wall().points.size(); ++i) {
+    const Eigen::Vector2d uv = cam.project_undistorted(frame.T_cw * wall().points[i]);
+    const cv::Point p(cvRound(uv.x()), cvRound(uv.y()));
+    if (p.x < 0 || p.y < 0 || p.x >= kSize.width || p.y >= kSize.height || frame.mask.at<unsigned char>(p)) continue;
+    rows.push_back(static_cast<int>(i));
+  }
+  add_views(frame.T_cw, wall().points, wall().descriptors, rows, frame.background, frame.background_depth);
+}
 
 Frame view(const Person& person, int index, double shift) {
   const PinholeCamera cam = camera();
@@ -68,6 +120,7 @@ Frame view(const Person& person, int index, double shift) {
   const cv::Rect box = cv::boundingRect(pixels);
   cv::rectangle(frame.mask, box - cv::Point(kMargin, kMargin) + cv::Size(2 * kMargin, 2 * kMargin), cv::Scalar(255),
                 cv::FILLED);
+  add_background(frame);
   return frame;
 }
 
@@ -96,7 +149,8 @@ std::vector<Step> run(InstanceMotionCheck& check, const Person& person, int fram
     EXPECT_EQ(check.regions().size(), 1u) << "frame " << i;
     step.usable = check.usable(0);
     if (i == attach_at && step.usable) check.attach(0, {0, 7, {0, 1, 2}});
-    const CheckOutcome outcome = check.finish(frame.T_cw, frame.features, frame.depth);
+    const CheckOutcome outcome =
+        check.finish(frame.T_cw, frame.features, frame.depth, frame.background, frame.background_depth);
     EXPECT_EQ(outcome.regions.size(), 1u);
     if (!outcome.regions.empty()) step.judgement = outcome.regions[0];
     step.cull = outcome.cull;
@@ -106,7 +160,7 @@ std::vector<Step> run(InstanceMotionCheck& check, const Person& person, int fram
 }
 
 InstanceMotionCheck make_check(const MotionCheckOptions& options = {}) {
-  return InstanceMotionCheck(options, camera(), kBf, {1.0, 1.2, 1.44});
+  return InstanceMotionCheck(options, camera(), kBf);
 }
 
 TEST(MotionCheck, AStandingPersonIsUsedAfterTheConfirmationWindowAndNotBefore) {
@@ -121,8 +175,9 @@ TEST(MotionCheck, AStandingPersonIsUsedAfterTheConfirmationWindowAndNotBefore) {
   }
   EXPECT_EQ(steps.back().judgement.state, RegionState::Static);
   EXPECT_EQ(steps.back().judgement.label, "person");
-  EXPECT_EQ(steps.back().judgement.matched, 40u);
-  EXPECT_EQ(steps.back().judgement.consistent, 40u);
+  EXPECT_EQ(steps.back().judgement.projected, 40u);
+  EXPECT_EQ(steps.back().judgement.found, 40u);
+  EXPECT_EQ(steps.back().judgement.found_long, 40u);
 }
 
 TEST(MotionCheck, AWalkingPersonIsMovingFromTheFirstEvidenceAndNeverUsed) {
@@ -187,7 +242,7 @@ TEST(MotionCheck, APersonWhoStartsWalkingIsMaskedAgainAndTheKeypointsMadeFromThe
 
 TEST(MotionCheck, TooFewFeaturesGiveNoEvidenceAndTheRegionStaysMasked) {
   MotionCheckOptions options;
-  options.min_matches = 10;
+  options.min_points = 10;
   InstanceMotionCheck check = make_check(options);
   const std::vector<Step> steps = run(check, Person(8), 60, [](int) { return 0.0; });
   for (const Step& step : steps) {
@@ -202,10 +257,11 @@ TEST(MotionCheck, UntrackedFramesGiveNoEvidence) {
   for (int i = 0; i < 40; ++i) {
     const Frame frame = view(person, i, 0.0);
     check.begin(static_cast<std::size_t>(i), frame.mask, {});
-    const CheckOutcome outcome = check.finish(std::nullopt, frame.features, frame.depth);
+    const CheckOutcome outcome =
+        check.finish(std::nullopt, frame.features, frame.depth, frame.background, frame.background_depth);
     ASSERT_EQ(outcome.regions.size(), 1u);
     EXPECT_EQ(outcome.regions[0].state, RegionState::Untested);
-    EXPECT_EQ(outcome.regions[0].matched, 0u);
+    EXPECT_EQ(outcome.regions[0].projected, 0u);
     EXPECT_TRUE(outcome.regions[0].label.empty());
   }
 }
@@ -218,7 +274,7 @@ TEST(MotionCheck, RegionsAreTheMasksComponentsAndSmallOnesAreLeftOut) {
   const MaskRegions regions = mask_regions(mask, 64);
   ASSERT_EQ(regions.size(), 2u);
   EXPECT_EQ(regions.area[0], 50 * 80);
-  EXPECT_EQ(regions.boxes[1], cv::Rect(200, 100, 40, 40));
+  EXPECT_EQ(regions.box(1), cv::Rect(200, 100, 40, 40));
   EXPECT_EQ(regions.at({30.0f, 40.0f}), 0);
   EXPECT_EQ(regions.at({220.0f, 120.0f}), 1);
   EXPECT_EQ(regions.at({402.0f, 302.0f}), -1);  // too small: not judged
@@ -244,6 +300,9 @@ TEST(MotionCheck, MergedRegionsTakeTheLeastStaticState) {
       both.depth.right_u.push_back(b.depth.right_u[k]);
     }
     cv::vconcat(a.features.descriptors, b.features.descriptors, both.features.descriptors);
+    both.background = {};
+    both.background_depth = {};
+    add_background(both);
     return both;
   };
   int merged = -1;
@@ -259,7 +318,7 @@ TEST(MotionCheck, MergedRegionsTakeTheLeastStaticState) {
     const int standing_region = check.regions().at(frame.features.keypoints[0].pt);
     EXPECT_EQ(check.usable(standing_region), i >= options.baseline_frames + options.confirm_frames) << "frame " << i;
     EXPECT_FALSE(check.usable(1 - standing_region)) << "frame " << i;
-    check.finish(frame.T_cw, frame.features, frame.depth);
+    check.finish(frame.T_cw, frame.features, frame.depth, frame.background, frame.background_depth);
   }
   EXPECT_GT(merged, options.baseline_frames + options.confirm_frames);
 }
