@@ -147,7 +147,7 @@ def test_a_person_standing_still_is_used_once_confirmed(binary, still_people, tm
     first = min(standing)
     judged = [i for i in standing if i >= first + CONFIRM_WINDOW]
     used = [i for i in judged if standing[i]["used"]]
-    # Measured: 83 % on 300 frames (the misses: frames where too few of its points were projected
+    # Measured: 90 % on 300 frames (the misses: frames where too few of its points were projected
     # into view for evidence either way, and the confirmation after each).
     assert len(used) >= 0.7 * len(judged), f"used in {len(used)} of {len(judged)} frames"
 
