@@ -113,6 +113,34 @@ MaskRegions mask_regions(const cv::Mat& mask, int min_area, int scale) {
   return out;
 }
 
+MaskRegions instance_regions(const cv::Mat& mask, const std::vector<Instance>& instances, int grow_px, int min_area,
+                             int scale) {
+  MaskRegions out;
+  out.scale = std::max(scale, 1);
+  if (mask.empty()) return out;
+  const cv::Size small((mask.cols + out.scale - 1) / out.scale, (mask.rows + out.scale - 1) / out.scale);
+  cv::Mat masked;
+  cv::resize(mask, masked, small, 0, 0, cv::INTER_NEAREST);
+  const int radius = (grow_px + out.scale - 1) / out.scale + 1;  // in label pixels, rounded up
+  const cv::Mat disc = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1));
+  cv::Mat labels = cv::Mat::zeros(small, CV_32S);
+  for (const Instance& instance : instances) {
+    if (instance.mask.size() != mask.size()) continue;
+    cv::Mat own;
+    cv::resize(instance.mask, own, small, 0, 0, cv::INTER_NEAREST);
+    cv::dilate(own, own, disc);
+    const int cells = cv::countNonZero(own & masked & (labels == 0));
+    if (cells * out.scale * out.scale < min_area) continue;
+    const int label = static_cast<int>(out.area.size()) + 1;
+    labels.setTo(label, own & masked & (labels == 0));
+    out.cells.push_back(cells);
+    out.area.push_back(cells * out.scale * out.scale);
+    out.boxes.push_back(cv::boundingRect(labels == label));
+  }
+  out.labels = labels;
+  return out;
+}
+
 const char* to_string(RegionState state) {
   switch (state) {
     case RegionState::Untested:
@@ -125,15 +153,18 @@ const char* to_string(RegionState state) {
   return "?";
 }
 
-InstanceMotionCheck::InstanceMotionCheck(const MotionCheckOptions& options, const PinholeCamera& camera, double bf)
-    : options_(options), camera_(camera), bf_(bf) {}
+InstanceMotionCheck::InstanceMotionCheck(const MotionCheckOptions& options, const PinholeCamera& camera, double bf,
+                                         int dilation_px)
+    : options_(options), camera_(camera), bf_(bf), dilation_px_(dilation_px) {}
 
-void InstanceMotionCheck::begin(std::size_t frame, const cv::Mat& mask, const std::vector<Instance>& instances) {
+void InstanceMotionCheck::begin(std::size_t frame, const cv::Mat& mask, const std::vector<Instance>& instances,
+                                bool own) {
   const Stopwatch time;
   frame_ = frame;
   previous_regions_ = std::move(regions_);
   previous_tracks_ = std::move(tracks_);
-  regions_ = mask_regions(mask, options_.min_region_px);
+  regions_ = own && !instances.empty() ? instance_regions(mask, instances, dilation_px_, options_.min_region_px)
+                                       : mask_regions(mask, options_.min_region_px);
   continue_tracks();
   for (std::size_t r = 0; r < regions_.size(); ++r) tracks_[r].label = region_label(regions_, r, instances);
   begin_ms_ = time.milliseconds();

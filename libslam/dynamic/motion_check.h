@@ -70,6 +70,11 @@ struct MaskRegions {
 };
 // Regions of at least `min_area` image pixels (smaller components are left unlabelled).
 MaskRegions mask_regions(const cv::Mat& mask, int min_area, int scale = 2);
+// One region per instance of a segmentation of this very frame: the masked pixels of `mask` within
+// `grow_px` of the instance (its share of the dilation), the better-scored instance first where
+// two overlap. Instances smaller than `min_area` image pixels are left unlabelled.
+MaskRegions instance_regions(const cv::Mat& mask, const std::vector<Instance>& instances, int grow_px, int min_area,
+                             int scale = 2);
 
 enum class RegionState { Untested, Static, Moving };
 const char* to_string(RegionState state);
@@ -104,11 +109,14 @@ struct CheckOutcome {
 class InstanceMotionCheck {
  public:
   // bf: fx x baseline (the virtual right camera of RGB-D or the stereo rig's).
-  InstanceMotionCheck(const MotionCheckOptions& options, const PinholeCamera& camera, double bf);
+  // dilation_px: how much the masker grew the instances' masks (dynamic.dilation_px).
+  InstanceMotionCheck(const MotionCheckOptions& options, const PinholeCamera& camera, double bf, int dilation_px = 0);
 
-  // Before tracking frame `frame`: its regions (from `mask`, non-zero = masked) continue the
-  // previous frame's; `instances`: the segmentation the mask came from (labels only).
-  void begin(std::size_t frame, const cv::Mat& mask, const std::vector<Instance>& instances);
+  // Before tracking frame `frame`: its regions continue the previous frame's. `mask`: the frame's
+  // exclusion mask (non-zero = masked); `instances`: the segmentation it came from; `own`: that
+  // segmentation is of this frame (then each instance is a region, so touching people are judged
+  // apart; a mask carried from an older frame is split into its connected components instead).
+  void begin(std::size_t frame, const cv::Mat& mask, const std::vector<Instance>& instances, bool own = false);
   const MaskRegions& regions() const { return regions_; }
   // Whether tracking may use the features of region r of the current frame (confirmed static).
   bool usable(int region) const;
@@ -160,6 +168,7 @@ class InstanceMotionCheck {
   MotionCheckOptions options_;
   PinholeCamera camera_;
   double bf_;
+  int dilation_px_;
   std::size_t frame_ = 0;
   double begin_ms_ = 0.0;  // the current frame's begin()
   MaskRegions regions_, previous_regions_;

@@ -17,7 +17,7 @@ TrackingStage::TrackingStage(const SlamConfig& config, const RunGeometry& geomet
       poses_(poses),
       masker_(masker) {
   if (masker && config.dynamic.motion_check != MotionCheckMode::Off) {
-    check_.emplace(config.dynamic.check_options, geometry.camera, geometry.model.bf);
+    check_.emplace(config.dynamic.check_options, geometry.camera, geometry.model.bf, config.dynamic.dilation_px);
   }
 }
 
@@ -45,7 +45,8 @@ void append_features(const FeatureSet& from, const DepthMeasurements& from_depth
 }  // namespace
 
 std::vector<int> TrackingStage::use_static_regions(PreparedFrame& frame) {
-  check_->begin(frame.tracking.index, frame.mask, frame.instances);
+  const bool own = frame.record.mask_frame == static_cast<long>(frame.tracking.index);
+  check_->begin(frame.tracking.index, frame.mask, frame.instances, own);
   std::vector<int> used_regions;
   std::vector<std::size_t> rows;
   const FeatureSet& masked = frame.masked_features;

@@ -282,6 +282,35 @@ TEST(MotionCheck, RegionsAreTheMasksComponentsAndSmallOnesAreLeftOut) {
   EXPECT_TRUE(mask_regions(cv::Mat(), 1).labels.empty());
 }
 
+// With this frame's own segmentation each instance is a region, touching or not, and the dilation
+// ring around each belongs to it.
+TEST(MotionCheck, OwnSegmentationsGiveOneRegionPerInstance) {
+  Instance a, b;
+  a.class_name = "mask 1";
+  b.class_name = "mask 2";
+  a.mask = cv::Mat::zeros(kSize, CV_8UC1);
+  b.mask = cv::Mat::zeros(kSize, CV_8UC1);
+  cv::rectangle(a.mask, cv::Rect(100, 100, 60, 120), cv::Scalar(255), cv::FILLED);
+  cv::rectangle(b.mask, cv::Rect(160, 100, 60, 120), cv::Scalar(255), cv::FILLED);  // touches a
+  const int dilation = 6;
+  const cv::Mat mask = cv::Mat(a.mask | b.mask).clone();
+  cv::Mat grown;
+  cv::dilate(mask, grown, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * dilation + 1, 2 * dilation + 1)));
+  ASSERT_EQ(mask_regions(grown, 64).size(), 1u);  // one component
+  const MaskRegions regions = instance_regions(grown, {a, b}, dilation, 64);
+  ASSERT_EQ(regions.size(), 2u);
+  EXPECT_EQ(regions.at({130.f, 160.f}), 0);
+  EXPECT_EQ(regions.at({190.f, 160.f}), 1);
+  EXPECT_EQ(regions.at({96.f, 160.f}), 0);   // in the dilation ring of a
+  EXPECT_EQ(regions.at({224.f, 160.f}), 1);  // and of b
+  EXPECT_EQ(regions.at({300.f, 300.f}), -1);
+  InstanceMotionCheck check = make_check();
+  check.begin(0, grown, {a, b}, true);
+  EXPECT_EQ(check.regions().size(), 2u);
+  check.begin(1, grown, {a, b}, false);  // a carried mask: its components
+  EXPECT_EQ(check.regions().size(), 1u);
+}
+
 // Two people touching become one region: it is static only when both were.
 TEST(MotionCheck, MergedRegionsTakeTheLeastStaticState) {
   MotionCheckOptions options;

@@ -141,6 +141,29 @@ TEST(OrbExtractor, NoKeypointInsideARandomMask) {
   }
 }
 
+// Both sides in one pass: the outside is exactly what extract() gives, the inside lies on the mask,
+// its count follows the share asked for, and no mask means no inside.
+TEST(OrbExtractor, BothSidesOfAMaskInOnePass) {
+  const cv::Mat image = testing::textured_image(cv::Size(kWidth, kHeight), 8);
+  std::mt19937 rng(7);
+  const OrbExtractor orb = extractor(1000);
+  for (int trial = 0; trial < 10; ++trial) {
+    const ExclusionMask mask(random_mask(rng));
+    const FeatureSet alone = orb.extract(image, mask);
+    const auto [outside, inside] = orb.extract_both(image, mask, 0.3);
+    ASSERT_EQ(outside.size(), alone.size());
+    EXPECT_EQ(cv::norm(outside.descriptors, alone.descriptors, cv::NORM_HAMMING), 0.0);
+    for (std::size_t i = 0; i < alone.size(); ++i) ASSERT_EQ(outside.keypoints[i].pt, alone.keypoints[i].pt);
+    EXPECT_GT(inside.size(), 100u);
+    EXPECT_LE(inside.size(), 300u + orb.quotas().size());  // 30 % of the quota (rounded per level)
+    ASSERT_EQ(inside.descriptors.rows, static_cast<int>(inside.size()));
+    for (const cv::KeyPoint& k : inside.keypoints) {
+      ASSERT_TRUE(mask.excluded(cvRound(k.pt.x), cvRound(k.pt.y))) << "trial " << trial << ": " << k.pt;
+    }
+  }
+  EXPECT_TRUE(orb.extract_both(image, ExclusionMask(), 0.3).second.keypoints.empty());
+}
+
 TEST(OrbExtractor, QuotasSpreadAndDeterminism) {
   const cv::Mat image = testing::textured_image(cv::Size(kWidth, kHeight), 4);
   const OrbExtractor orb = extractor();
