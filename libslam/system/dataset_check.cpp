@@ -143,7 +143,7 @@ std::string describe_masking(const DynamicOptions& options) {
     out << " (--sequential: masks " << options.sequential_lag_frames << " frames late, propagation "
         << enum_to_string(options.propagation) << ")";
   }
-  out << ", dilation " << options.dilation_px << " px\n";
+  out << ", dilation " << options.dilation_px << " px, motion check " << enum_to_string(options.motion_check) << "\n";
   if (options.source == MaskSource::Folder) {
     out << "mask folder:  " << options.mask_folder.value.string() << "\n";
     return out.str();

@@ -10,6 +10,12 @@ from pathlib import Path
 import pytest
 import yaml
 
+from stillpoint.core.motion_decisions import (
+    CONFIRM_WINDOW,
+    MOVING_WINDOW,
+    regions_by_instance,
+    score_decisions,
+)
 from stillpoint.sim.generate import SimRequest, generate
 from stillpoint.sim.scene import DEFAULT_SCENE
 from test_slam_e2e import ate, simulated, slam
@@ -20,11 +26,6 @@ FRAMES = 200  # the walker (instance 3) stands until frame 150 and walks from th
 WALKER = 3
 STANDING = 1  # stands (in the packaged scene swaying 3 cm sideways; still in `still_people`)
 WALK_STARTS = 150
-# dynamic.check defaults: static evidence needs static_baseline_frames (30) of history, then
-# confirm_frames (10) of it; a used region is masked again after moving_frames (2) of moving evidence,
-# the frame completing it still tracked with it.
-CONFIRM_WINDOW = 40
-MOVING_WINDOW = 3
 
 
 @pytest.fixture(scope="module")
@@ -75,22 +76,6 @@ def runs(binary, people, tmp_path_factory) -> dict[str, Path]:
     return out
 
 
-def regions_by_instance(run: Path) -> dict[int, dict[int, dict]]:
-    """instance id -> frame -> the region the check labelled with it (folder masks: "mask <id>")."""
-    frames = json.loads((run / "run.json").read_text())["frames"]
-    out: dict[int, dict[int, dict]] = {}
-    for frame in frames:
-        for region in frame["motion_check"]["regions"]:
-            if region["label"].startswith("mask "):
-                out.setdefault(int(region["label"].split()[1]), {})[frame["index"]] = region
-    return out
-
-
-def moving_labels(people: Path) -> dict[int, list[int]]:
-    record = json.loads((people / "instances.json").read_text())
-    return {instance["id"]: instance["moving"] for instance in record["instances"]}
-
-
 def test_the_check_is_recorded_per_frame_and_off_by_default(runs):
     checked = json.loads((runs["checked"] / "run.json").read_text())
     assert yaml.safe_load(checked["config"])["dynamic"]["motion_check"] == "instances"
@@ -108,28 +93,26 @@ def test_the_check_is_recorded_per_frame_and_off_by_default(runs):
 
 
 def test_the_walker_is_used_while_standing_and_masked_again_as_soon_as_he_walks(runs, people):
-    walker = regions_by_instance(runs["checked"])[WALKER]
-    moving = moving_labels(people)[WALKER]
-    first = min(walker)
-    judged = [i for i in walker if i >= first + CONFIRM_WINDOW]
-    correct = [i for i in judged if (walker[i]["state"] == "static") != bool(moving[i])]
-    assert len(correct) >= 0.9 * len(judged), f"{len(correct)} of {len(judged)} walker frames judged right"
-    used_after = [i for i in walker if i >= WALK_STARTS + MOVING_WINDOW + 1 and walker[i]["used"]]
-    assert not used_after, f"the walker's features were used while he walked: frames {used_after}"
+    walker = score_decisions(runs["checked"] / "run.json", people / "instances.json")[WALKER]
+    assert walker.right >= 0.9 * walker.judged, (
+        f"{walker.right} of {walker.judged} walker frames judged right"
+    )
+    late = [i for i in walker.used_while_moving if i >= WALK_STARTS + MOVING_WINDOW]
+    assert not late, f"the walker's features were used while he walked: frames {late}"
     frames = json.loads((runs["checked"] / "run.json").read_text())["frames"]
     culled = sum(
-        f["motion_check"]["culled_points"] for f in frames[WALK_STARTS : WALK_STARTS + MOVING_WINDOW + 2]
+        f["motion_check"]["culled_points"] for f in frames[WALK_STARTS : WALK_STARTS + MOVING_WINDOW + 1]
     )
     assert culled > 0, "the points made from the standing walker stayed in the map when he walked"
 
 
 def test_no_moving_instance_is_used_for_longer_than_the_moving_window(runs, people):
-    labels = moving_labels(people)
-    for instance, regions in regions_by_instance(runs["checked"]).items():
-        streak = 0
-        for index in sorted(regions):
-            streak = streak + 1 if regions[index]["used"] and labels[instance][index] else 0
-            assert streak <= MOVING_WINDOW, f"instance {instance} used while moving up to frame {index}"
+    for instance, scores in score_decisions(runs["checked"] / "run.json", people / "instances.json").items():
+        used = scores.used_while_moving
+        streaks = [i for i in used if all(j in used for j in range(i - MOVING_WINDOW, i + 1))]
+        assert not streaks, (
+            f"instance {instance} used while moving for more than {MOVING_WINDOW} frames: {used}"
+        )
 
 
 def test_a_person_standing_still_is_used_once_confirmed(binary, still_people, tmp_path):
@@ -143,7 +126,7 @@ def test_a_person_standing_still_is_used_once_confirmed(binary, still_people, tm
         "--set",
         "dynamic.motion_check=instances",
     )
-    standing = regions_by_instance(out)[STANDING]
+    standing = regions_by_instance(out / "run.json")[STANDING]
     first = min(standing)
     judged = [i for i in standing if i >= first + CONFIRM_WINDOW]
     used = [i for i in judged if standing[i]["used"]]

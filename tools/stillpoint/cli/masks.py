@@ -1,4 +1,6 @@
-"""`stillpoint masks score REFERENCE MASKS`: mask quality against reference masks."""
+"""`stillpoint masks score REFERENCE MASKS`: mask quality against reference masks.
+`stillpoint masks decisions RUN SEQUENCE`: the motion check's decisions against a simulated
+sequence's motion labels."""
 
 from __future__ import annotations
 
@@ -8,6 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from stillpoint.core.mask_quality import score_masks
+from stillpoint.core.motion_decisions import CONFIRM_WINDOW, MOVING_WINDOW, score_decisions
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -28,6 +31,29 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     scoring.set_defaults(
         handler=lambda args, extra: score(args.reference, args.masks, args.min_area, args.json)
     )
+    decisions = sub.add_parser(
+        "decisions",
+        help="the motion check's moving/static decisions against a simulated sequence's labels",
+        description="Scores run.json's motion_check regions (a run with --set dynamic.motion_check=instances "
+        "and the simulator's masks as the folder source) against SEQUENCE/instances.json, per instance: "
+        "frames judged right outside the windows after each label change, and frames used while moving.",
+    )
+    decisions.add_argument("run", type=Path, help="stillpoint-slam output folder (its run.json)")
+    decisions.add_argument("sequence", type=Path, help="the simulated sequence (its instances.json)")
+    decisions.add_argument(
+        "--confirm-window",
+        type=int,
+        default=CONFIRM_WINDOW,
+        help=f"frames left out after an instance appears or stops ({CONFIRM_WINDOW})",
+    )
+    decisions.add_argument(
+        "--moving-window",
+        type=int,
+        default=MOVING_WINDOW,
+        help=f"frames left out after it starts moving ({MOVING_WINDOW})",
+    )
+    decisions.add_argument("--json", action="store_true", help="print the scores as JSON")
+    decisions.set_defaults(handler=lambda args, extra: report_decisions(args))
 
 
 def score(reference: Path, masks: Path, min_area: float = 0.02, as_json: bool = False) -> int:
@@ -46,6 +72,25 @@ def score(reference: Path, masks: Path, min_area: float = 0.02, as_json: bool = 
         f"recall median {summary['recall_median']:.3f} (10th percentile {summary['recall_p10']:.3f}), "
         f"precision median {summary['precision_median']:.3f}"
     )
+    return 0
+
+
+def report_decisions(args: argparse.Namespace) -> int:
+    scores = score_decisions(
+        args.run / "run.json", args.sequence / "instances.json", args.confirm_window, args.moving_window
+    )
+    if args.json:
+        print(json.dumps({k: vars(v) for k, v in sorted(scores.items())}, indent=2))
+        return 0
+    judged = sum(s.judged for s in scores.values())
+    right = sum(s.right for s in scores.values())
+    for instance, s in sorted(scores.items()):
+        share = f"{s.right / s.judged:.0%}" if s.judged else "-"
+        used = len(s.used_while_moving)
+        print(
+            f"instance {instance}: {s.right}/{s.judged} right ({share}), used while moving in {used} frames"
+        )
+    print(f"all: {right}/{judged} right" + (f" ({right / judged:.0%})" if judged else ""))
     return 0
 
 
