@@ -68,8 +68,11 @@ std::string region_label(const MaskRegions& regions, std::size_t r, const std::v
 }  // namespace
 
 int MaskRegions::at(const cv::Point2f& pixel) const {
-  const cv::Point p(static_cast<int>(pixel.x / static_cast<float>(scale) + 0.5f),
-                    static_cast<int>(pixel.y / static_cast<float>(scale) + 0.5f));
+  // Label pixel x holds image pixel scale * x (nearest-neighbour downscaling) and stands for the
+  // image pixels scale * x .. scale * x + scale - 1.
+  const int x = cvRound(pixel.x), y = cvRound(pixel.y);
+  if (x < 0 || y < 0) return -1;
+  const cv::Point p(x / scale, y / scale);
   if (labels.empty() || p.x < 0 || p.y < 0 || p.x >= labels.cols || p.y >= labels.rows) return -1;
   return labels.at<int>(p) - 1;
 }
