@@ -4,12 +4,15 @@
 // features are given back to tracking and mapping; when it moves again it is masked again and the
 // map points made from it leave the map.
 //
-// Regions: the connected components of the frame's exclusion mask (the dilated, possibly
-// propagated union of the instances). One component per instance when instances do not touch; two
-// touching people are one region, judged together (static only when both are). Working on the
-// mask tracking already uses keeps one mechanism for sync and async masks, YOLO and mask folders.
-// A region continues the previous frame's region it overlaps most (IoU >= min_track_overlap);
-// several merging into one take the least static state among them; a new region is Untested.
+// Regions: with the frame's own segmentation (sync, or async on the segmented frame itself), one
+// per instance: the masked pixels near it, the better-scored instance first where two overlap, so
+// touching people are judged apart (measured: a sitting person the walker passed in front of was
+// judged on 186 frames instead of 73). A mask carried from an older frame is split into its
+// connected components instead (two touching people are then one region, static only when both
+// are). Either way the regions are cut from the mask tracking uses, so every masked feature
+// belongs to at most one. A region continues the previous frame's region it overlaps most (IoU >=
+// min_track_overlap); several merging into one take the least static state among them; a new
+// region is Untested.
 //
 // Evidence, per frame, by projection (the question tracking asks of a map point): a region's
 // points of an earlier frame (features inside the mask with depth, fixed in the world with that
