@@ -129,7 +129,7 @@ def test_lost_half_shows_in_coverage(tmp_path):
         (lambda t: t.replace("name: noisy", "name: precise"), "configuration name 'precise' is used twice"),
         (lambda t: t.replace("name: noisy", "name: noisy\n    mode: fast"), "configurations[1].mode"),
         (
-            lambda t: t.replace("name: noisy", "name: off"),
+            lambda t: t.replace("name: noisy", "name: false"),  # (off is a word, as stillpoint-slam reads it)
             "configurations[1].name: False is not text; quote it",
         ),
         (

@@ -81,9 +81,7 @@ def test_unexpected_exceptions_are_one_message_with_a_pointer_to_debug(monkeypat
         raise KeyError("boom")
 
     parser = main.build_parser
-    monkeypatch.setattr(
-        main, "build_parser", lambda: _with_handler(parser(), "doctor", broken)
-    )
+    monkeypatch.setattr(main, "build_parser", lambda: _with_handler(parser(), "doctor", broken))
     assert main.main(["doctor"]) == 1
     err = capsys.readouterr().err
     assert "internal error: KeyError" in err and "--debug" in err and "Traceback" not in err
@@ -117,4 +115,3 @@ def test_every_cli_module_has_the_one_entry_point_signature():
     with pytest.raises(SystemExit) as exited:
         masks.main(["score", "--help"])  # `masks score` through its module's main(argv)
     assert exited.value.code == 0
-

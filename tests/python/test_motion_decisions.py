@@ -55,3 +55,15 @@ def test_bad_input_is_named(tmp_path, capsys):
     labels.write_text("{}")
     assert stillpoint_main(["masks", "decisions", str(tmp_path), str(tmp_path)]) != 0
     assert "not a stillpoint sim instances.json" in capsys.readouterr().err
+
+
+def test_config_yaml_keeps_off_and_yes_as_words(tmp_path):
+    # PyYAML's YAML 1.1 reads `off` as False; rewritten configs then said `false`, which
+    # stillpoint-slam refuses for dynamic.motion_check.
+    from stillpoint.io.yaml_files import load_yaml
+
+    path = tmp_path / "c.yaml"
+    path.write_text("dynamic: {motion_check: off, enabled: false, other: yes, on_bad_frame: skip}\n")
+    assert load_yaml(path, "config") == {
+        "dynamic": {"motion_check": "off", "enabled": False, "other": "yes", "on_bad_frame": "skip"}
+    }

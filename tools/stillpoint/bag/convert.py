@@ -26,7 +26,6 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-import yaml
 
 from stillpoint.bag.camera_info import monocular_config, rgbd_config, stereo_config
 from stillpoint.bag.images import Depth, decode_colour, decode_depth
@@ -41,7 +40,7 @@ from stillpoint.io.camera_configs import (
     place_section,
     rebase_config_paths,
 )
-from stillpoint.io.yaml_files import load_yaml
+from stillpoint.io.yaml_files import load_yaml, parse_yaml
 
 STEREO_PENDING_LIMIT = 64  # unpaired stereo halves kept while waiting for their partner
 IMAGE_TYPES = ("sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage")
@@ -603,7 +602,7 @@ def _user_config_text(request: ConvertRequest, writer: _Writer, user: UserConfig
     rebased = rebase_config_paths(data, user.path.parent, request.out)
     if rebased:
         notes.append(f"{', '.join(rebased)}: rebased to be relative to this file")
-    generated = yaml.safe_load(_masking(request))
+    generated = parse_yaml(_masking(request))
     for section in ("dynamic", "place"):
         if section not in data:
             data[section] = generated[section]
