@@ -13,10 +13,19 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from stillpoint.sim.motion import HANDHELD_EXPOSURE_MS
 from stillpoint.sim.render import CAMERAS
 from stillpoint.sim.scene import DEFAULT_SCENE
 
-SCENARIO_NAMES = ("ideal", "low_light", "low_texture", "dynamic", "static_people", "pushed_object")
+SCENARIO_NAMES = (
+    "ideal",
+    "low_light",
+    "low_texture",
+    "dynamic",
+    "static_people",
+    "pushed_object",
+    "handheld",
+)
 ACTIONS = ("augment", "measure", "sheet")
 
 
@@ -24,7 +33,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     parser = subparsers.add_parser(
         "sim",
         help="simulated sequences with exact ground truth (ideal, low_light, low_texture, dynamic, "
-        "static_people, pushed_object)",
+        "static_people, pushed_object, handheld)",
         add_help=False,
         description=__doc__,
     )
@@ -40,11 +49,12 @@ def generate_parser() -> argparse.ArgumentParser:
         "--camera",
         choices=tuple(CAMERAS),
         default="reference",
-        help="reference: 540x540 f=477.225 (the reference's Gazebo camera); tum: 640x480 f=525",
+        help="reference: 540x540 f=477.225 (the reference's Gazebo camera); tum: 640x480 f=525; "
+        "kinect: TUM fr1's Kinect v1 (640x480 f=517, depth 0.5-5 m)",
     )
     parser.add_argument("--frames", type=int, default=300, help="frames at 30 Hz (300)")
     parser.add_argument("--out", type=Path, required=True, help="output dataset folder")
-    parser.add_argument("--seed", type=int, default=0, help="noise seed (0)")
+    parser.add_argument("--seed", type=int, default=0, help="noise seed (0); handheld: also the motion's")
     sensor = parser.add_mutually_exclusive_group()
     sensor.add_argument(
         "--stereo", action="store_true", help="rectified stereo in Stillpoint's layout (else RGB-D, TUM)"
@@ -58,7 +68,21 @@ def generate_parser() -> argparse.ArgumentParser:
         "--scene", type=Path, default=DEFAULT_SCENE, help="scene YAML (default: the packaged room)"
     )
     parser.add_argument(
-        "--depth-noise", action="store_true", help="Kinect-like depth noise and missing edges"
+        "--depth-noise",
+        action="store_true",
+        help="Kinect-like depth: noise growing with z^2, missing at edges and on grazing or dark surfaces "
+        "(handheld: always)",
+    )
+    parser.add_argument(
+        "--exposure-ms",
+        type=float,
+        help=f"motion blur over this exposure [ms] (default: handheld {HANDHELD_EXPOSURE_MS:g}, others 0)",
+    )
+    parser.add_argument(
+        "--rolling-shutter-ms",
+        type=float,
+        default=0.0,
+        help="rolling shutter: time from the first row's exposure to the last's [ms] (0: global shutter)",
     )
     parser.add_argument("--no-sensor-noise", action="store_true", help="no image noise (for exact tests)")
     parser.add_argument("--jobs", type=int, default=0, help="render processes (0: one per core)")
@@ -152,6 +176,8 @@ def main(argv: Sequence[str]) -> int:
         args.depth_noise,
         not args.no_sensor_noise,
         monocular=args.monocular,
+        exposure_ms=args.exposure_ms,
+        rolling_shutter_ms=args.rolling_shutter_ms,
         jobs=args.jobs,
         reuse=args.reuse,
         force=args.force,

@@ -33,7 +33,15 @@ import numpy as np
 from stillpoint.errors import StillpointError
 from stillpoint.io.atomic import atomic_directory, refuse_to_replace
 from stillpoint.io.camera_configs import dynamic_section, place_section
-from stillpoint.sim.motion import CameraPath, is_moving, mover_position, person_position
+from stillpoint.sim.exposure import motion_blur, row_offsets, row_poses
+from stillpoint.sim.motion import (
+    HANDHELD_EXPOSURE_MS,
+    CameraPath,
+    HandheldPath,
+    is_moving,
+    mover_position,
+    person_position,
+)
 from stillpoint.sim.render import CAMERAS, CameraModel, Renderer
 from stillpoint.sim.scene import DEFAULT_SCENE, Scene, Surface, load_scene
 
@@ -42,6 +50,12 @@ DEFAULT_FPS = 30.0
 # Kinect-like axial depth noise, sigma(z) = a + b (z - z0)^2 (Nguyen, Izadi, Lovell, 3DIMPVT 2012).
 KINECT_SIGMA_A, KINECT_SIGMA_B, KINECT_SIGMA_Z0 = 0.0012, 0.0019, 0.4
 EDGE_JUMP_M = 0.1  # with depth noise on, pixels next to a depth jump larger than this are missing
+# Structured light returns nothing where too little of its pattern comes back: on surfaces seen at a
+# grazing angle and on dark ones. Below the first value always missing, above the second never,
+# in between missing in blobs (a smooth random field) as often as the ramp says.
+OBLIQUE_INCIDENCE = (0.2, 0.35)  # |cos| of the viewing angle (78 deg .. 70 deg from the normal)
+DARK_REFLECTANCE = (0.06, 0.14)  # grey albedo on [0, 1]
+HOLE_BLOB_PX = 8  # [px] size of the random field's cells
 LOW_LIGHT_AMBIENT = 0.12
 LOW_LIGHT_NOISE_SIGMA = 0.02
 FORMAT_VERSION = 2  # 2: the route bobs vertically
@@ -58,6 +72,9 @@ class Scenario:
     plain_surfaces: bool = False
     noise_sigma: float | None = None  # None: the camera's
     cast: str | None = None  # a cast of the scene's `casts` (None: its `agents`, the walkers)
+    handheld: bool = False  # carried by hand (motion.HandheldPath) instead of driven along the route
+    exposure_ms: float = 0.0  # default exposure time (motion blur); --exposure-ms overrides it
+    depth_noise: bool = False  # Kinect-like depth whatever --depth-noise says
 
 
 SCENARIOS = {
@@ -85,6 +102,14 @@ SCENARIOS = {
         agents=True,
         cast="pushed_object",
     ),
+    "handheld": Scenario(
+        "handheld",
+        "carried by hand along the route (TUM fr1-like): fast look-around about all axes, hand shake, "
+        "motion blur, Kinect-like depth",
+        handheld=True,
+        exposure_ms=HANDHELD_EXPOSURE_MS,
+        depth_noise=True,
+    ),
 }
 
 
@@ -104,10 +129,26 @@ class SimRequest:
     reuse: bool = False  # keep an existing output made with the same request, scene and generator
     force: bool = False  # replace an existing output (reuse: replace it when it does not match)
     monocular: bool = False  # one camera, Stillpoint's layout (exclusive with stereo)
+    exposure_ms: float | None = None  # motion blur over this exposure (None: the scenario's)
+    rolling_shutter_ms: float = 0.0  # row readout time of a rolling shutter (0: a global shutter)
 
     @property
     def sensor(self) -> str:
         return "stereo" if self.stereo else "monocular" if self.monocular else "rgbd"
+
+    @property
+    def exposure(self) -> float:
+        """[ms] the exposure time blurring each frame."""
+        return SCENARIOS[self.scenario].exposure_ms if self.exposure_ms is None else self.exposure_ms
+
+    @property
+    def kinect_depth(self) -> bool:
+        return self.depth_noise or SCENARIOS[self.scenario].depth_noise
+
+
+def camera_path(scene: Scene, scenario: Scenario, seed: int) -> CameraPath | HandheldPath:
+    """The camera's motion: driven along the scene's route, or carried by hand along it (seeded)."""
+    return HandheldPath(scene.route, seed) if scenario.handheld else CameraPath(scene.route)
 
 
 def scenario_scene(scene: Scene, scenario: Scenario) -> Scene:
@@ -149,8 +190,28 @@ def stamp_text(index: int, fps: float) -> str:
     return f"{index / fps:.6f}"
 
 
-def kinect_noise(depth: np.ndarray, rng: np.random.Generator) -> np.ndarray:
-    """Adds axial noise growing with z^2 and removes depth next to discontinuities."""
+def _missing_share(value: np.ndarray, ramp: tuple[float, float]) -> np.ndarray:
+    """1 below ramp[0], 0 above ramp[1], linear in between."""
+    low, high = ramp
+    return np.clip((high - value) / (high - low), 0.0, 1.0)
+
+
+def _hole_field(shape: tuple[int, int], rng: np.random.Generator) -> np.ndarray:
+    """A smooth random field on [0, 1]: uniform values on HOLE_BLOB_PX cells, interpolated."""
+    cells = (shape[0] // HOLE_BLOB_PX + 2, shape[1] // HOLE_BLOB_PX + 2)
+    coarse = rng.random(cells).astype(np.float32)
+    return cv2.resize(coarse, (shape[1], shape[0]), interpolation=cv2.INTER_LINEAR)
+
+
+def kinect_noise(
+    depth: np.ndarray,
+    rng: np.random.Generator,
+    incidence: np.ndarray | None = None,
+    reflectance: np.ndarray | None = None,
+) -> np.ndarray:
+    """Adds axial noise growing with z^2 and removes depth next to discontinuities and, given the
+    rendering's incidence and reflectance, on grazing and dark surfaces (beyond the camera's range
+    depth_png removes it)."""
     sigma = KINECT_SIGMA_A + KINECT_SIGMA_B * (depth - KINECT_SIGMA_Z0) ** 2
     noisy = depth + rng.normal(0.0, 1.0, depth.shape) * sigma
     jump = np.zeros(depth.shape, bool)
@@ -160,6 +221,11 @@ def kinect_noise(depth: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     jump[1:, :] |= dy
     jump[:-1, :] |= dy
     noisy[jump] = np.inf
+    if incidence is not None and reflectance is not None:
+        share = np.maximum(
+            _missing_share(incidence, OBLIQUE_INCIDENCE), _missing_share(reflectance, DARK_REFLECTANCE)
+        )
+        noisy[_hole_field(depth.shape, rng) < share] = np.inf
     return noisy
 
 
@@ -182,7 +248,43 @@ class FrameWriter:
         self.camera = CAMERAS[request.camera]
         self.scene = scenario_scene(scene, self.scenario)
         self.renderer = Renderer(self.scene, self.camera)
-        self.path = CameraPath(self.scene.route)
+        self.path = camera_path(self.scene, self.scenario, request.seed)
+        self.row_offsets = row_offsets(self.camera, request.rolling_shutter_ms / 1000.0)
+
+    def render_options(self) -> dict:
+        scenario = self.scenario
+        return dict(
+            agents=scenario.agents,
+            lights_on=scenario.lights_on,
+            ambient=scenario.ambient,
+            props=scenario.props,
+        )
+
+    def depth(self, rendering, rng: np.random.Generator) -> np.ndarray:
+        """The depth image the sensor gives for a rendering [m] (inf: missing)."""
+        if not self.request.kinect_depth:
+            return rendering.depth
+        return kinect_noise(rendering.depth, rng, rendering.incidence, rendering.reflectance)
+
+    def render_camera(self, pose: np.ndarray, t: float, **options):
+        """One camera's rendering at t (each row at its own time with a rolling shutter) and its
+        colour blurred over the exposure."""
+        rows = row_poses(self.path.pose, t, self.row_offsets) if self.row_offsets.any() else None
+        rendering = self.renderer.render(pose, t, row_poses=rows, **options)  # offset_x applies to rows
+        offset_x = options.get("offset_x", 0.0)
+        pose_at = (
+            self.path.pose if offset_x == 0.0 else functools.partial(_shifted_pose, self.path.pose, offset_x)
+        )
+        colour, _ = motion_blur(
+            rendering.colour,
+            rendering.depth,
+            self.camera,
+            pose_at,
+            t,
+            self.request.exposure / 1000.0,
+            self.row_offsets,
+        )
+        return rendering, colour
 
     def __call__(self, index: int) -> None:
         request, camera, scenario = self.request, self.camera, self.scenario
@@ -190,21 +292,16 @@ class FrameWriter:
         t = float(name)
         pose = self.path.pose(t)
         rng = np.random.default_rng([request.seed, index])
-        options = dict(
-            agents=scenario.agents,
-            lights_on=scenario.lights_on,
-            ambient=scenario.ambient,
-            props=scenario.props,
-        )
-        left = self.renderer.render(pose, t, **options)
+        options = self.render_options()
+        left, left_colour = self.render_camera(pose, t, **options)
         sigma = (
             (scenario.noise_sigma if scenario.noise_sigma is not None else camera.noise_sigma)
             if request.sensor_noise
             else 0.0
         )
-        depth = kinect_noise(left.depth, rng) if request.depth_noise else left.depth
+        depth = self.depth(left, rng)
         primary = "left" if request.stereo else "rgb"
-        cv2.imwrite(str(self.folder / primary / f"{name}.png"), colour_png(left.colour, sigma, rng))
+        cv2.imwrite(str(self.folder / primary / f"{name}.png"), colour_png(left_colour, sigma, rng))
         cv2.imwrite(str(self.folder / "depth" / f"{name}.png"), depth_png(depth, camera))
         people = len(self.scene.agents)
         cv2.imwrite(
@@ -214,8 +311,17 @@ class FrameWriter:
             objects = np.where(left.instance > people, left.instance, 0).astype(np.uint8)
             cv2.imwrite(str(self.folder / "object_mask" / f"{name}.png"), objects)
         if request.stereo:
-            right = self.renderer.render(pose, t, offset_x=camera.baseline, viewer=pose[:3, 3], **options)
-            cv2.imwrite(str(self.folder / "right" / f"{name}.png"), colour_png(right.colour, sigma, rng))
+            _, right_colour = self.render_camera(
+                pose, t, offset_x=camera.baseline, viewer=pose[:3, 3], **options
+            )
+            cv2.imwrite(str(self.folder / "right" / f"{name}.png"), colour_png(right_colour, sigma, rng))
+
+
+def _shifted_pose(pose_at, offset_x: float, t: float) -> np.ndarray:
+    """The pose of a camera offset_x along the x axis of pose_at's (the right camera of a pair)."""
+    pose = pose_at(t).copy()
+    pose[:3, 3] += pose[:3, 0] * offset_x
+    return pose
 
 
 _WORKER: FrameWriter | None = None
@@ -306,7 +412,7 @@ def camera_config(camera: CameraModel, sensor: str, fps: float) -> str:
     )
 
 
-def write_lists(folder: Path, request: SimRequest, path: CameraPath) -> None:
+def write_lists(folder: Path, request: SimRequest, path: CameraPath | HandheldPath) -> None:
     names = [stamp_text(i, request.fps) for i in range(request.frames)]
     ground_truth = [tum_line(name, path.pose(float(name))) for name in names]
     (folder / "groundtruth.txt").write_text(
@@ -360,7 +466,10 @@ def describe(request: SimRequest, scene: Scene) -> dict:
         "stereo": request.stereo,
         # only when set, so the records (and --reuse) of existing RGB-D and stereo outputs stay valid
         **({"monocular": True} if request.monocular else {}),
-        "depth_noise": request.depth_noise,
+        "depth_noise": request.kinect_depth,
+        # only when set, so the records (and --reuse) of existing outputs stay valid
+        **({"exposure_ms": request.exposure} if request.exposure else {}),
+        **({"rolling_shutter_ms": request.rolling_shutter_ms} if request.rolling_shutter_ms else {}),
         "sensor_noise": request.sensor_noise,
         "scene": str(request.scene),
         "scene_sha256": hashlib.sha256(Path(request.scene).read_bytes()).hexdigest(),
@@ -377,6 +486,15 @@ def _matches(existing: Path, record: dict) -> bool:
         return False
 
 
+def _check_shutter_time(option: str, milliseconds: float, fps: float) -> None:
+    """Exposure and readout fit in one frame."""
+    frame_ms = 1000.0 / fps
+    if not 0.0 <= milliseconds <= frame_ms:
+        raise StillpointError(
+            f"{option} must be in [0, {frame_ms:g}] (one frame at --fps), got {milliseconds:g}"
+        )
+
+
 def generate(request: SimRequest, progress: Callable[[int], object] | None = None) -> dict:
     """Writes the sequence to request.out (all or nothing) and returns its sim.json record."""
     if request.scenario not in SCENARIOS:
@@ -389,6 +507,8 @@ def generate(request: SimRequest, progress: Callable[[int], object] | None = Non
         raise StillpointError(f"--frames must be >= 1, got {request.frames}")
     if request.stereo and request.monocular:
         raise StillpointError("--stereo and --monocular exclude each other")
+    _check_shutter_time("--exposure-ms", request.exposure, request.fps)
+    _check_shutter_time("--rolling-shutter-ms", request.rolling_shutter_ms, request.fps)
     scene = load_scene(request.scene)
     record = describe(request, scene)
     if request.reuse and _matches(request.out / "sim.json", record):
@@ -404,7 +524,7 @@ def generate(request: SimRequest, progress: Callable[[int], object] | None = Non
         cast = scenario_scene(scene, SCENARIOS[request.scenario])
         if cast.movers:
             (folder / "object_mask").mkdir()
-        write_lists(folder, request, CameraPath(cast.route))
+        write_lists(folder, request, camera_path(cast, SCENARIOS[request.scenario], request.seed))
         if SCENARIOS[request.scenario].agents:
             (folder / "instances.json").write_text(json.dumps(instance_labels(cast, request)) + "\n")
         if jobs == 1:

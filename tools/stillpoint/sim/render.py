@@ -6,6 +6,10 @@ Geometry is exact: every pixel's ray is intersected analytically with the room's
 and colour and depth come from the same ray. Shading is Lambertian (view-independent): ambient
 plus point lights with a soft distance falloff. Textures are sampled bilinearly from a mip level
 chosen by the pixel's footprint on the surface.
+
+A rolling shutter is rendered exactly: `render(..., row_poses=...)` gives each image row its own
+camera pose, so each row's rays start from and point along that row's camera (objects are not
+culled then: every ray is tested against every object).
 """
 
 from __future__ import annotations
@@ -39,10 +43,13 @@ class CameraModel:
     noise_sigma: float  # Gaussian intensity noise on [0, 1]
 
 
-#: The reference's simulated camera, and a TUM-like 640x480 camera.
+#: The reference's simulated camera, a TUM-like 640x480 camera, and a Kinect v1 like TUM's fr1:
+#: its colour camera's intrinsics (without the distortion), ORB-SLAM's virtual baseline for it and
+#: the range it gives depth in, 0.5-5 m (Khoshelham & Oude Elberink, Sensors 2012).
 CAMERAS = {
     "reference": CameraModel(540, 540, 477.225, 477.225, 270.5, 270.5, 0.07, 0.05, 10.0, 0.007),
     "tum": CameraModel(640, 480, 525.0, 525.0, 319.5, 239.5, 0.07, 0.05, 10.0, 0.007),
+    "kinect": CameraModel(640, 480, 517.306, 516.469, 318.643, 255.314, 0.08, 0.5, 5.0, 0.007),
 }
 
 
@@ -51,6 +58,27 @@ class Rendering:
     colour: np.ndarray  # HxWx3 float32 in [0, 1], noise-free
     depth: np.ndarray  # HxW float64 [m] along the optical axis (inf where nothing was hit)
     instance: np.ndarray  # HxW uint8: 0 static scene, k <= A: agent k-1, A < k: mover k-A-1 (A agents)
+    incidence: np.ndarray  # HxW float32: |cos| of the angle between the ray and the surface normal
+    reflectance: np.ndarray  # HxW float32: the surface's albedo (grey, unlit) where it was hit
+
+
+@dataclass
+class Hits:
+    """Per-ray shading results, filled surface by surface."""
+
+    colour: np.ndarray  # n x 3
+    incidence: np.ndarray  # n
+    reflectance: np.ndarray  # n
+
+    def record(self, chosen, albedo: np.ndarray, light: np.ndarray, incidence: np.ndarray) -> None:
+        self.colour[chosen] = albedo * light[:, None]
+        self.incidence[chosen] = incidence
+        self.reflectance[chosen] = albedo.mean(axis=1)
+
+
+def _subset(origin: np.ndarray, rays: np.ndarray) -> np.ndarray:
+    """The origins of the rays `rays` indexes: the one camera centre, or one per ray."""
+    return origin if origin.ndim == 1 else origin[rays]
 
 
 class Renderer:
@@ -76,6 +104,8 @@ class Renderer:
         """Indices of the rays whose pixels lie inside the image rectangle bounding the projection
         of `corners` (world points), padded by a pixel; None when the object is behind the camera.
         Every ray that can hit a convex object bounded by the corners is among them."""
+        if origin.ndim == 2:  # a rolling shutter: every row has its own camera
+            return self.all_rays
         camera = self.camera
         local = (corners - origin) @ rotation  # camera-frame coordinates
         if np.all(local[:, 2] <= EPSILON):
@@ -124,7 +154,7 @@ class Renderer:
         yaw = math.radians(prop.yaw)
         c, s = math.cos(yaw), math.sin(yaw)
         to_local = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]], np.float32)
-        p = to_local @ (origin - np.array(prop.center, np.float32))
+        p = (origin - np.array(prop.center, np.float32)) @ to_local.T  # origin: one (3,) or one per ray
         d = rays @ to_local.T
         d = np.where(np.abs(d) < EPSILON, EPSILON, d)
         half = np.array(prop.size, np.float32) / 2
@@ -203,16 +233,20 @@ class Renderer:
         props: bool = True,
         offset_x: float = 0.0,
         viewer: np.ndarray | None = None,
+        row_poses: np.ndarray | None = None,
     ) -> Rendering:
         """Renders the camera at pose T_wc at time t. offset_x moves the camera along its own x
         (the right camera of a stereo pair); billboards face `viewer` (default: this camera), so
-        both cameras of a pair see the same billboard."""
+        both cameras of a pair see the same billboard. row_poses (H x 4 x 4, optional): each image
+        row's own T_wc (a rolling shutter); T_wc is then only where billboards face."""
         rotation = T_wc[:3, :3]
-        origin = T_wc[:3, 3] + rotation[:, 0] * offset_x
         viewer = T_wc[:3, 3] if viewer is None else viewer
         # float32 throughout the per-pixel work: depth resolution stays far below 1 um at 10 m
-        rays = self.rays_c @ rotation.T.astype(np.float32)
-        origin = origin.astype(np.float32)
+        if row_poses is None:
+            rays = self.rays_c @ rotation.T.astype(np.float32)
+            origin = (T_wc[:3, 3] + rotation[:, 0] * offset_x).astype(np.float32)
+        else:
+            rays, origin = self._row_rays(np.asarray(row_poses), offset_x)
         n = len(rays)
         if self.scene.room_size is None:  # people only (compositing into real images)
             depth, face = np.full(n, NO_HIT, np.float32), np.full(n, -1)
@@ -226,7 +260,7 @@ class Renderer:
             candidates = self._rays_covering(self._box_corners(prop), rotation, origin)
             if candidates is None:
                 continue
-            t_box, axis = self._box(prop, origin, rays[candidates])
+            t_box, axis = self._box(prop, _subset(origin, candidates), rays[candidates])
             closer = t_box < depth[candidates]
             chosen = candidates[closer]
             depth[chosen], owner[chosen], prop_faces[chosen] = t_box[closer], index, axis[closer]
@@ -237,7 +271,7 @@ class Renderer:
                 candidates = self._rays_covering(self._billboard_corners(agent, frame), rotation, origin)
                 if candidates is None:
                     continue
-                t_agent, u, v = self._billboard(agent, frame, origin, rays[candidates])
+                t_agent, u, v = self._billboard(agent, frame, _subset(origin, candidates), rays[candidates])
                 closer = t_agent < depth[candidates]
                 chosen = candidates[closer]
                 depth[chosen], owner[chosen] = t_agent[closer], len(scene_props) + index
@@ -249,18 +283,20 @@ class Renderer:
         distance = depth * self.ray_length
         ambient_level = self.scene.ambient if ambient is None else ambient
         unit_rays = rays / np.linalg.norm(rays, axis=1, keepdims=True)
+        surface = Hits(colour, np.ones(n, np.float32), np.zeros(n, np.float32))
         if self.scene.room_size is not None:
-            self._shade_room(colour, owner == -1, face, points, distance, unit_rays, lights_on, ambient_level)
+            self._shade_room(
+                surface, owner == -1, face, points, distance, unit_rays, lights_on, ambient_level
+            )
         for index, prop in enumerate(scene_props):
             self._shade_prop(
-                colour,
+                surface,
                 owner == index,
                 prop,
                 prop_faces,
                 points,
                 distance,
                 unit_rays,
-                origin,
                 lights_on,
                 ambient_level,
             )
@@ -270,7 +306,7 @@ class Renderer:
                 u, v, (_, normal, _) = billboard_uv[index]
                 albedo = sample(load_texture(agent.texture), u[chosen], v[chosen], np.ones(chosen.sum()))
                 light = self._light(points[chosen], normal, lights_on, ambient_level)
-                colour[chosen] = albedo * light[:, None]
+                surface.record(chosen, albedo, light, np.abs(unit_rays[chosen] @ normal))
         instance = np.zeros(n, np.uint8)
         agent_hit = owner >= len(scene_props)
         instance[agent_hit] = (owner[agent_hit] - len(scene_props) + 1).astype(np.uint8)
@@ -279,8 +315,24 @@ class Renderer:
         instance[mover_hit] = (owner[mover_hit] - len(static_props) + first_mover_id).astype(np.uint8)
         shape = (self.camera.height, self.camera.width)
         return Rendering(
-            np.clip(colour, 0, 1).reshape(*shape, 3), depth.reshape(shape), instance.reshape(shape)
+            np.clip(colour, 0, 1).reshape(*shape, 3),
+            depth.reshape(shape),
+            instance.reshape(shape),
+            surface.incidence.reshape(shape),
+            surface.reflectance.reshape(shape),
         )
+
+    def _row_rays(self, row_poses: np.ndarray, offset_x: float) -> tuple[np.ndarray, np.ndarray]:
+        """World rays and origins (one per pixel) when every image row has its own T_wc."""
+        camera = self.camera
+        if row_poses.shape != (camera.height, 4, 4):
+            raise ValueError(f"row_poses: expected ({camera.height}, 4, 4), got {row_poses.shape}")
+        rotations = row_poses[:, :3, :3].astype(np.float32)
+        rays_c = self.rays_c.reshape(camera.height, camera.width, 3)
+        rays = np.einsum("rij,rwj->rwi", rotations, rays_c).reshape(-1, 3)
+        origins = row_poses[:, :3, 3] + row_poses[:, :3, 0] * offset_x
+        origin = np.repeat(origins.astype(np.float32), camera.width, axis=0)
+        return rays, origin
 
     def moving_props(self, t: float) -> list[Prop]:
         """The scene's movers at time t, as boxes."""
@@ -290,11 +342,11 @@ class Renderer:
             boxes.append(Prop((x, y, mover.height), mover.size, mover.yaw, mover.surface))
         return boxes
 
-    def _shade_room(self, colour, chosen, face, points, distance, rays, lights_on, ambient):
+    def _shade_room(self, surface, chosen, face, points, distance, rays, lights_on, ambient):
         size = self.scene.room_size
         surfaces = [*self.scene.walls, self.scene.floor, self.scene.ceiling]
         normals = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
-        for index, surface in enumerate(surfaces):
+        for index, material in enumerate(surfaces):
             here = chosen & (face == index)
             if not here.any():
                 continue
@@ -307,11 +359,11 @@ class Renderer:
                 u = (size[1] if axis == 0 else size[0]) - u
             normal = normals[index]
             incidence = np.abs(rays[here] @ normal)
-            albedo = self._shade_surface(surface, u, v, distance[here], incidence)
+            albedo = self._shade_surface(material, u, v, distance[here], incidence)
             light = self._light(p, normal, lights_on, ambient)
-            colour[here] = albedo * light[:, None]
+            surface.record(here, albedo, light, incidence)
 
-    def _shade_prop(self, colour, chosen, prop, axes, points, distance, rays, origin, lights_on, ambient):
+    def _shade_prop(self, surface, chosen, prop, axes, points, distance, rays, lights_on, ambient):
         if not chosen.any():
             return
         yaw = math.radians(prop.yaw)
@@ -330,4 +382,4 @@ class Renderer:
         incidence = np.abs(np.einsum("ij,ij->i", rays[chosen], normals))
         albedo = self._shade_surface(prop.surface, u, v, distance[chosen], incidence)
         light = self._light(points[chosen], normals, lights_on, ambient)
-        colour[chosen] = albedo * light[:, None]
+        surface.record(chosen, albedo, light, incidence)

@@ -8,9 +8,8 @@ import cv2
 import numpy as np
 from PIL import Image
 
-from stillpoint.sim.generate import DEFAULT_FPS, SCENARIOS, colour_png, scenario_scene
-from stillpoint.sim.motion import CameraPath
-from stillpoint.sim.render import CAMERAS, Renderer
+from stillpoint.sim.generate import DEFAULT_FPS, SCENARIOS, FrameWriter, SimRequest, colour_png
+from stillpoint.sim.render import CAMERAS
 from stillpoint.sim.scene import load_scene
 
 TILE_WIDTH = 320
@@ -48,19 +47,16 @@ def contact_sheet(out: Path, frame: int = 75, augmented: Path | None = None) -> 
     rows = []
     t = frame / DEFAULT_FPS
     for name, scenario in SCENARIOS.items():
-        renderer = Renderer(scenario_scene(scene, scenario), camera)
-        pose = CameraPath(scene.route).pose(t)
-        result = renderer.render(
-            pose,
-            t,
-            agents=scenario.agents,
-            lights_on=scenario.lights_on,
-            ambient=scenario.ambient,
-            props=scenario.props,
-        )
+        # each scenario as generate() makes it: its motion, blur and depth model
+        writer = FrameWriter(SimRequest(out, name, "reference", frames=frame + 1), scene, out.parent)
+        pose = writer.path.pose(t)
+        result, colour = writer.render_camera(pose, t, **writer.render_options())
+        rng = np.random.default_rng(frame)
+        depth = writer.depth(result, rng)
         sigma = scenario.noise_sigma if scenario.noise_sigma is not None else camera.noise_sigma
-        colour = colour_png(result.colour, sigma, np.random.default_rng(frame))
-        rows.append(_row(f"{name} (colour | depth | people)", colour, result.depth, result.instance))
+        rows.append(
+            _row(f"{name} (colour | depth | people)", colour_png(colour, sigma, rng), depth, result.instance)
+        )
     if augmented is not None:
         masks = sorted((Path(augmented) / "mask").glob("*.png"))
         best = max(masks, key=lambda m: (cv2.imread(str(m), 0) > 0).mean())
