@@ -1,5 +1,7 @@
 #include "system/run_geometry.h"
 
+#include <algorithm>
+
 #include "core/error.h"
 
 namespace sp {
@@ -20,7 +22,8 @@ RunGeometry make_run_geometry(const SlamConfig& config) {
   } else {
     g.camera = PinholeCamera(camera.left, camera.width, camera.height);
     g.baseline = camera.virtual_baseline;
-    g.close_depth = camera.depth_far;
+    const double close = config.tracking.rgbd_close_depth;
+    g.close_depth = close > 0.0 ? std::min(close, camera.depth_far) : camera.depth_far;
   }
   const PinholeOptions& k = g.camera.intrinsics();
   g.model = ProjectionModel{k.fx, k.fy, k.cx, k.cy, k.fx * g.baseline};

@@ -10,13 +10,17 @@ struct TrackingOptions {
   int init_min_points = 100;            // features with depth needed to start a map
   double close_depth_baselines = 40.0;  // stereo: "close" points lie within this many baselines (ORB-SLAM's
                                         // ThDepth); RGB-D depth is measured, so close = camera.depth_far
-  double motion_radius_px = 7.0;        // search radius for the motion-model prediction, per level scale
-  double local_map_radius_px = 3.0;     // search radius for local-map points, per level scale
-  int min_motion_matches = 20;          // fewer: fall back to the reference keyframe
-  int min_inliers = 30;                 // fewer after the local map: the frame is lost
-  int lost_after_frames = 30;           // recently lost this long (1 s at 30 Hz): start a new map
-  int motion_model_after_loss = 1;      // lost frames after which the motion model still predicts
-  int local_keyframes = 10;             // covisible keyframes added to the local map per matched one
+  // RGB-D: close points lie nearer than this [m] (0: camera.depth_far, every measured depth).
+  // ORB-SLAM uses its ThDepth here too (40 virtual baselines, 3.2 m on a Kinect); measured on the
+  // handheld scenario (docs/BENCHMARKS.md "Fast handheld motion").
+  double rgbd_close_depth = 0.0;
+  double motion_radius_px = 7.0;     // search radius for the motion-model prediction, per level scale
+  double local_map_radius_px = 3.0;  // search radius for local-map points, per level scale
+  int min_motion_matches = 20;       // fewer: fall back to the reference keyframe
+  int min_inliers = 30;              // fewer after the local map: the frame is lost
+  int lost_after_frames = 30;        // recently lost this long (1 s at 30 Hz): start a new map
+  int motion_model_after_loss = 1;   // lost frames after which the motion model still predicts
+  int local_keyframes = 10;          // covisible keyframes added to the local map per matched one
   // Keyframes in the local map at most, those seeing most matched points first (0: no cap). 20
   // measured against 40 and none (docs/BENCHMARKS.md "Live speed"): same accuracy, half the
   // local-map search after two laps of the 3000-frame route; short sequences rarely reach it.
@@ -37,6 +41,8 @@ struct TrackingOptions {
   void visit(V& v) {
     v("init_min_points", init_min_points, Spec("features with depth to start a map").range(10, 10000));
     v("close_depth_baselines", close_depth_baselines, Spec("close-point depth in baselines").positive());
+    v("rgbd_close_depth", rgbd_close_depth,
+      Spec("RGB-D close-point depth [m] (0: camera.depth_far)").range(0.0, 1000.0));
     v("motion_radius_px", motion_radius_px, Spec("motion-model search radius [px per level scale]").positive());
     v("local_map_radius_px", local_map_radius_px, Spec("local-map search radius [px per level scale]").positive());
     v("min_motion_matches", min_motion_matches, Spec("matches to accept the motion model").range(3, 10000));

@@ -171,7 +171,10 @@ def test_imported_settings_give_the_hand_written_camera(tmp_path, binary, config
     if hand_written["type"] == "rgbd":
         expected = 0.07732 if version == "1.0" else 40.0 / hand_written["fx"]  # Stereo.b, or bf / fx
         assert imported["virtual_baseline"] == pytest.approx(expected, rel=1e-9)
-        assert "ThDepth: 40.0 (ORB-SLAM's close/far split" in text
+        # ORB-SLAM's close/far split: 40 virtual baselines, in metres
+        assert yaml.safe_load(text)["tracking"]["rgbd_close_depth"] == pytest.approx(
+            40.0 * expected, rel=1e-9
+        )
     explained = ("Viewer.", "Camera.RGB", "ThDepth", "Stereo.ThDepth")  # every other key is mapped
     unmapped = import_settings(source).unmapped
     assert all(key.startswith(explained) for key in unmapped), unmapped

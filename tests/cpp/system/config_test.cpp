@@ -109,6 +109,17 @@ TEST(DatasetCheck, MonocularDatasetsAreCheckedButASlamRunRefusesThem) {
   EXPECT_THROW(check_dataset(rgbd, dir / "mono", DatasetCheckOptions{}), ConfigError);
 }
 
+TEST(RunGeometry, RgbdCloseDepthIsTheSensorRangeUnlessSetAndNeverBeyondIt) {
+  TempDir dir;
+  const fs::path file = dir.write("rgbd.yaml", kFixtureRgbd);
+  const SlamConfig config = load_config(file);
+  EXPECT_DOUBLE_EQ(make_run_geometry(config).close_depth, config.camera.depth_far);
+  EXPECT_DOUBLE_EQ(make_run_geometry(load_config(file, {"tracking.rgbd_close_depth=1.5"})).close_depth, 1.5);
+  const SlamConfig beyond = load_config(file, {"tracking.rgbd_close_depth=1000"});
+  EXPECT_DOUBLE_EQ(make_run_geometry(beyond).close_depth, beyond.camera.depth_far);
+  EXPECT_THROW(load_config(file, {"tracking.rgbd_close_depth=-1"}), ConfigError);
+}
+
 TEST(DatasetCheck, WrongResolutionInConfigIsCaughtOnTheFirstFrame) {
   TempDir dir;
   write_tum_fixture(dir / "tum", 2);

@@ -292,12 +292,17 @@ def _close_depth(reader: _Reader, version: str, sensor: str, config: dict) -> No
         )
         return
     camera = config["camera"]
-    metres = float(value) * camera.get("virtual_baseline", 0.0)
+    if sensor == "rgbd" and camera.get("virtual_baseline"):
+        # ORB-SLAM's RGB-D split in metres: ThDepth virtual baselines
+        config.setdefault("tracking", {})["rgbd_close_depth"] = (
+            float(reader.number(key, "tracking.rgbd_close_depth (ThDepth x virtual baseline)"))
+            * camera["virtual_baseline"]
+        )
+        return
     reader.result.unmapped[key] = (
-        f"{value} (ORB-SLAM's close/far split at {metres:.2f} m): Stillpoint's RGB-D makes map points from "
-        "every measured depth up to camera.depth_far (the sensor range; set it to reproduce the split)"
-        if sensor == "rgbd"
-        else f"{value}: one camera has no close/far split"
+        f"{value}: one camera has no close/far split"
+        if sensor != "rgbd"
+        else f"{value}: without Camera.bf or Stereo.b there is no baseline to turn it into metres"
     )
 
 
