@@ -67,10 +67,17 @@ std::vector<Match> match_ratio(const cv::Mat& query, const cv::Mat& train, doubl
 
 std::vector<Match> filter_by_rotation(const std::vector<Match>& matches, const std::vector<cv::KeyPoint>& query,
                                       const std::vector<cv::KeyPoint>& train, int bins, int keep) {
+  std::vector<float> rotations;
+  rotations.reserve(matches.size());
+  for (const Match& m : matches) rotations.push_back(train[m.train].angle - query[m.query].angle);
+  return filter_by_rotation(matches, rotations, bins, keep);
+}
+
+std::vector<Match> filter_by_rotation(const std::vector<Match>& matches, const std::vector<float>& rotations, int bins,
+                                      int keep) {
   std::vector<std::vector<std::size_t>> histogram(static_cast<std::size_t>(bins));
   for (std::size_t m = 0; m < matches.size(); ++m) {
-    float rotation = train[matches[m].train].angle - query[matches[m].query].angle;
-    rotation = std::fmod(rotation + 360.0f, 360.0f);
+    const float rotation = std::fmod(std::fmod(rotations[m], 360.0f) + 360.0f, 360.0f);
     const int bin = std::min(bins - 1, static_cast<int>(rotation * bins / 360.0f));
     histogram[bin].push_back(m);
   }

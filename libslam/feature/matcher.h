@@ -33,6 +33,9 @@ std::vector<Match> match_ratio(const cv::Mat& query, const cv::Mat& train, doubl
 // populated of `bins` histogram bins: a rigid view change rotates all features alike.
 std::vector<Match> filter_by_rotation(const std::vector<Match>& matches, const std::vector<cv::KeyPoint>& query,
                                       const std::vector<cv::KeyPoint>& train, int bins = 30, int keep = 3);
+// The same with each match's rotation [deg] given (rotations[m] for matches[m]).
+std::vector<Match> filter_by_rotation(const std::vector<Match>& matches, const std::vector<float>& rotations,
+                                      int bins = 30, int keep = 3);
 
 // Buckets keypoint positions into square cells for radius queries.
 class KeypointGrid {

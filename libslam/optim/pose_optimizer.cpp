@@ -23,8 +23,10 @@ std::unique_ptr<ceres::CostFunction> pose_residual(const ProjectionModel& model,
 // (DO_NOT_TAKE_OWNERSHIP): a round allocates only Ceres's own blocks, not two objects per
 // observation. Tracking solves this 2-3 times per frame with ~500 observations.
 PoseResult optimize_pose(const SE3& initial_T_cw, const std::vector<PoseObservation>& observations,
-                         const ProjectionModel& model, const PoseOptimizerOptions& options) {
+                         const ProjectionModel& model, const PoseOptimizerOptions& options, const PosePrior* prior) {
   if (observations.empty()) throw Error("pose optimisation needs at least one observation");
+  const std::unique_ptr<PosePriorResidual> prior_residual =
+      prior ? std::make_unique<PosePriorResidual>(*prior) : nullptr;
   PoseBlock pose = pose_to_block(initial_T_cw);
   std::vector<std::unique_ptr<ceres::CostFunction>> residuals;
   residuals.reserve(observations.size());
@@ -50,6 +52,7 @@ PoseResult optimize_pose(const SE3& initial_T_cw, const std::vector<PoseObservat
       ++used;
     }
     if (used == 0) break;
+    if (prior_residual) problem.AddResidualBlock(prior_residual.get(), nullptr, pose.data());
     ceres::Solver::Options solver;
     solver.linear_solver_type = ceres::DENSE_QR;
     solver.max_num_iterations = options.iterations_per_round;

@@ -6,10 +6,12 @@
 // square root of the chi-square 95% quantile of its degrees of freedom (2: 5.991 for mono,
 // 3: 7.815 for stereo). After each round every observation is classified by its squared error
 // against the same quantile; outliers leave the problem for the next round (and may come back if
-// the refined pose explains them). The last round runs without the robust loss.
+// the refined pose explains them). The last round runs without the robust loss. An optional
+// prior (optim/pose_prior.h) adds a pull towards a predicted pose to every round.
 #include <vector>
 
 #include "core/se3.h"
+#include "optim/pose_prior.h"
 #include "optim/reprojection.h"
 
 namespace sp {
@@ -36,8 +38,9 @@ struct PoseResult {
   std::size_t inliers = 0;
 };
 
-// Throws Error when there are no observations.
+// Throws Error when there are no observations. prior: null for none.
 PoseResult optimize_pose(const SE3& initial_T_cw, const std::vector<PoseObservation>& observations,
-                         const ProjectionModel& model, const PoseOptimizerOptions& options = {});
+                         const ProjectionModel& model, const PoseOptimizerOptions& options = {},
+                         const PosePrior* prior = nullptr);
 
 }  // namespace sp

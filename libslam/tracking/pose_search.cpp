@@ -19,8 +19,8 @@ PoseSearch::PoseSearch(const ProjectionModel& model, const PinholeCamera& camera
     : model_(model), camera_(camera), scales_(std::move(scales)) {}
 
 std::size_t PoseSearch::match_by_projection(const TrackingFrame& frame, const std::vector<Id>& candidates,
-                                            const Map& map, const SE3& T_cw, double radius,
-                                            std::vector<Id>& matched) const {
+                                            const Map& map, const SE3& T_cw, double radius, std::vector<Id>& matched,
+                                            const std::vector<float>* candidate_angles) const {
   std::vector<bool> taken(matched.size(), false);
   std::vector<Id> already;
   for (std::size_t i = 0; i < matched.size(); ++i) {
@@ -32,23 +32,36 @@ std::size_t PoseSearch::match_by_projection(const TrackingFrame& frame, const st
   std::sort(already.begin(), already.end());
   std::vector<ProjectedPoint> projected;
   std::vector<Id> ids;
+  std::vector<float> angles;  // of the projected points, with candidate_angles
   const Eigen::Vector3d centre = T_cw.inverse().translation();
   const ProjectionFilter filter{kDistanceMargin, kMinViewingCosine};
-  for (Id id : candidates) {
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    const Id id = candidates[c];
     if (std::binary_search(already.begin(), already.end(), id)) continue;
     const MapPoint* p = map.point(id);
     if (!p) continue;
     if (const auto point = project_map_point(*p, T_cw, centre, camera_, scales_, filter)) {
       projected.push_back(*point);
       ids.push_back(id);
+      if (candidate_angles) angles.push_back((*candidate_angles)[c]);
     }
   }
   if (projected.empty()) return 0;
   const KeypointGrid grid = keypoint_grid(frame.features, cv::Size(camera_.width(), camera_.height()));
   ProjectionSearchOptions search;
   search.radius = radius;
+  std::vector<Match> found = search_by_projection(projected, frame.features, grid, scales_, search);
+  if (candidate_angles) {
+    std::vector<float> rotations;
+    rotations.reserve(found.size());
+    for (const Match& m : found) {
+      rotations.push_back(frame.features.keypoints[static_cast<std::size_t>(m.train)].angle -
+                          angles[static_cast<std::size_t>(m.query)]);
+    }
+    found = filter_by_rotation(found, rotations);
+  }
   std::size_t added = 0;
-  for (const Match& m : search_by_projection(projected, frame.features, grid, scales_, search)) {
+  for (const Match& m : found) {
     if (taken[static_cast<std::size_t>(m.train)]) continue;
     matched[static_cast<std::size_t>(m.train)] = ids[static_cast<std::size_t>(m.query)];
     ++added;
@@ -56,8 +69,8 @@ std::size_t PoseSearch::match_by_projection(const TrackingFrame& frame, const st
   return added;
 }
 
-std::size_t PoseSearch::optimize(const TrackingFrame& frame, const Map& map, SE3& T_cw,
-                                 std::vector<Id>& matched) const {
+std::size_t PoseSearch::optimize(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
+                                 const PosePrior* prior) const {
   std::vector<PoseObservation> observations;
   std::vector<std::size_t> keypoints;
   for (std::size_t i = 0; i < matched.size(); ++i) {
@@ -77,7 +90,7 @@ std::size_t PoseSearch::optimize(const TrackingFrame& frame, const Map& map, SE3
     std::fill(matched.begin(), matched.end(), kNoId);
     return 0;
   }
-  const PoseResult result = optimize_pose(T_cw, observations, model_);
+  const PoseResult result = optimize_pose(T_cw, observations, model_, PoseOptimizerOptions{}, prior);
   T_cw = result.T_cw;
   for (std::size_t o = 0; o < observations.size(); ++o) {
     if (!result.inlier[o]) matched[keypoints[o]] = kNoId;

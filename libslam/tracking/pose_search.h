@@ -6,6 +6,7 @@
 
 #include "camera/pinhole.h"
 #include "map/map.h"
+#include "optim/pose_prior.h"
 #include "optim/reprojection.h"
 #include "tracking/tracking_frame.h"
 
@@ -17,11 +18,18 @@ class PoseSearch {
 
   // Projects the candidate points (skipping those already in `matched`) with T_cw and matches
   // each to the best unmatched keypoint within radius x level scale; returns how many were added.
+  // candidate_angles (optional, one per candidate): the keypoint orientation [deg] each candidate
+  // had in the frame it comes from; the matches are then kept only when their orientation change
+  // agrees with most others' (a rigid view change turns every keypoint alike: ORB-SLAM's check in
+  // frame-to-frame tracking), which drops matches to look-alike texture a wrong guess lands on.
   std::size_t match_by_projection(const TrackingFrame& frame, const std::vector<Id>& candidates, const Map& map,
-                                  const SE3& T_cw, double radius, std::vector<Id>& matched) const;
-  // Optimises T_cw from the matches; outliers (and matches to points no longer in the map) are
-  // cleared. Returns the inliers (0, with every match cleared, when fewer than 3 matches).
-  std::size_t optimize(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched) const;
+                                  const SE3& T_cw, double radius, std::vector<Id>& matched,
+                                  const std::vector<float>* candidate_angles = nullptr) const;
+  // Optimises T_cw from the matches (and the prior, when given); outliers (and matches to points
+  // no longer in the map) are cleared. Returns the inliers (0, with every match cleared, when
+  // fewer than 3 matches).
+  std::size_t optimize(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
+                       const PosePrior* prior = nullptr) const;
 
   const std::vector<double>& scales() const { return scales_; }
   const PinholeCamera& camera() const { return camera_; }

@@ -21,6 +21,17 @@ constexpr double kReferenceRatio = 0.7;  // descriptor ratio test against the re
 constexpr double kWiderRadius = 2.0;     // second motion-model try with a wider window
 constexpr std::size_t kMinTrackedForKeyframe = 15;
 
+// `motion` repeated `factor` times (rotation angle and translation scaled alike: exact for a
+// pure rotation or translation, first order for a screw; factor 1 returns it unchanged).
+SE3 scaled_motion(const SE3& motion, double factor) {
+  if (factor == 1.0) return motion;
+  const Eigen::AngleAxisd rotation(motion.rotation());
+  SE3 scaled = SE3::Identity();
+  scaled.linear() = Eigen::AngleAxisd(rotation.angle() * factor, rotation.axis()).toRotationMatrix();
+  scaled.translation() = motion.translation() * factor;
+  return scaled;
+}
+
 }  // namespace
 
 const char* to_string(TrackingState state) {
@@ -221,18 +232,26 @@ bool Tracker::initialize(TrackingFrame& frame, Map& map, TrackResult& result) {
   // The first keyframe of a map gets a point for every feature with depth.
   result.new_keyframe = make_keyframe(frame, map, T_cw, none, frame.features.size());
   last_T_cw_ = T_cw;
+  last_stamp_ = frame.stamp;
   remember_reference_pose(map);
   velocity_.reset();
-  last_matched_.clear();
   result.matched = map.keyframe(result.new_keyframe)->points;
-  for (Id id : result.matched) {
-    if (id != kNoId) last_matched_.push_back(id);
-  }
+  remember_matches(frame, result.matched);
   result.T_cw = T_cw;
   result.reference = reference_;
   result.matches = result.inliers = last_matched_.size();
   frames_in_map_ = 1;
   return true;
+}
+
+void Tracker::remember_matches(const TrackingFrame& frame, const std::vector<Id>& matched) {
+  last_matched_.clear();
+  last_angles_.clear();
+  for (std::size_t i = 0; i < matched.size(); ++i) {
+    if (matched[i] == kNoId) continue;
+    last_matched_.push_back(matched[i]);
+    last_angles_.push_back(frame.features.keypoints[i].angle);
+  }
 }
 
 void Tracker::remember_reference_pose(const Map& map) {
@@ -247,31 +266,45 @@ void Tracker::follow_corrections(const Map& map) {
   if (const KeyFrame* reference = map.keyframe(reference_)) last_T_cw_ = last_T_cr_ * reference->T_cw;
 }
 
-SE3 Tracker::predicted_pose() const {
+SE3 Tracker::predicted_pose(Timestamp stamp) const {
+  if (!velocity_) return last_T_cw_;
+  if (options_.motion_model_by_stamps && velocity_seconds_ > 0.0) {
+    return scaled_motion(*velocity_, (stamp.seconds() - last_stamp_.seconds()) / velocity_seconds_) * last_T_cw_;
+  }
   SE3 T_cw = last_T_cw_;
-  if (!velocity_) return T_cw;
   for (int step = 0; step <= lost_frames_; ++step)
     T_cw = *velocity_ * T_cw;  // one step per frame since the last good one
   return T_cw;
 }
 
-// Under the map's shared lock: the motion model (then a wider window), else the reference
-// keyframe. Returns the inliers of the pose optimisation; T_cw and matched hold the estimate.
+std::optional<PosePrior> Tracker::motion_prior(Timestamp stamp) const {
+  if (!velocity_ || lost_frames_ > 0 || options_.motion_prior_rotation_deg <= 0.0 ||
+      options_.motion_prior_translation_m <= 0.0) {
+    return std::nullopt;
+  }
+  constexpr double kRadiansPerDegree = 3.14159265358979323846 / 180.0;
+  return PosePrior{predicted_pose(stamp), options_.motion_prior_rotation_deg * kRadiansPerDegree,
+                   options_.motion_prior_translation_m};
+}
+
 std::size_t Tracker::initial_pose(TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
-                                  TrackTimes& times) const {
+                                  TrackTimes& times, const PosePrior* prior, bool* prior_used) const {
+  *prior_used = false;
   const auto enough = [&](std::size_t count) { return count >= static_cast<std::size_t>(options_.min_motion_matches); };
   std::size_t inliers = 0;
   if (velocity_ && lost_frames_ <= options_.motion_model_after_loss) {
     const Stopwatch motion;
+    const std::vector<float>* angles = options_.motion_rotation_check ? &last_angles_ : nullptr;
     std::size_t found =
-        search_.match_by_projection(frame, last_matched_, map, T_cw, options_.motion_radius_px, matched);
+        search_.match_by_projection(frame, last_matched_, map, T_cw, options_.motion_radius_px, matched, angles);
     if (!enough(found)) {
       std::fill(matched.begin(), matched.end(), kNoId);
       found = search_.match_by_projection(frame, last_matched_, map, T_cw, kWiderRadius * options_.motion_radius_px,
-                                          matched);
+                                          matched, angles);
     }
     times.motion_ms += motion.milliseconds();
-    if (enough(found)) inliers = optimise(frame, map, T_cw, matched, times);
+    if (enough(found)) inliers = optimise(frame, map, T_cw, matched, times, prior);
+    *prior_used = prior != nullptr && enough(inliers);
   }
   if (!enough(inliers)) {
     std::fill(matched.begin(), matched.end(), kNoId);
@@ -285,9 +318,9 @@ std::size_t Tracker::initial_pose(TrackingFrame& frame, const Map& map, SE3& T_c
 }
 
 std::size_t Tracker::optimise(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
-                              TrackTimes& times) const {
+                              TrackTimes& times, const PosePrior* prior) const {
   const Stopwatch time;
-  const std::size_t inliers = search_.optimize(frame, map, T_cw, matched);
+  const std::size_t inliers = search_.optimize(frame, map, T_cw, matched, prior);
   times.optimise_ms += time.milliseconds();
   return inliers;
 }
@@ -295,15 +328,15 @@ std::size_t Tracker::optimise(const TrackingFrame& frame, const Map& map, SE3& T
 // Under the map's shared lock: the local map's points projected with the estimate, matched, and
 // the pose optimised again. `local` gets the local map's points, result.matches the matches.
 std::size_t Tracker::refine_with_local_map(const TrackingFrame& frame, const Map& map, SE3& T_cw,
-                                           std::vector<Id>& matched, std::vector<Id>& local,
-                                           TrackResult& result) const {
+                                           std::vector<Id>& matched, std::vector<Id>& local, TrackResult& result,
+                                           const PosePrior* prior) const {
   const Stopwatch search;
   local = local_points(map, matched, result.times);
   search_.match_by_projection(frame, local, map, T_cw, options_.local_map_radius_px, matched);
   result.times.local_map_ms += search.milliseconds();
   result.matches =
       static_cast<std::size_t>(std::count_if(matched.begin(), matched.end(), [](Id id) { return id != kNoId; }));
-  return optimise(frame, map, T_cw, matched, result.times);
+  return optimise(frame, map, T_cw, matched, result.times, prior);
 }
 
 // Under the map's exclusive lock: the point statistics culling relies on, and a keyframe when the
@@ -358,16 +391,15 @@ void Tracker::accept(TrackingFrame& frame, Map& map, SE3 T_cw, const std::vector
       result.times.update_ms += update.milliseconds();
     }
     velocity_ = T_cw * last_T_cw_.inverse();
+    velocity_seconds_ = frame.stamp.seconds() - last_stamp_.seconds();
     last_T_cw_ = T_cw;
+    last_stamp_ = frame.stamp;
     remember_reference_pose(map);
     result.T_cr = last_T_cr_;
   }
   state_ = TrackingState::Ok;
   lost_frames_ = 0;
-  last_matched_.clear();
-  for (Id id : matched) {
-    if (id != kNoId) last_matched_.push_back(id);
-  }
+  remember_matches(frame, matched);
   ++frames_in_map_;
   result.state = state_;
   result.T_cw = T_cw;
@@ -400,7 +432,7 @@ bool Tracker::relocalise_into(TrackingFrame& frame, Atlas& atlas, const std::vec
       if (!found.success) continue;
       T_cw = found.T_cw;
       matched = found.matched;
-      inliers = refine_with_local_map(frame, map, T_cw, matched, local, result);
+      inliers = refine_with_local_map(frame, map, T_cw, matched, local, result, nullptr);
       anchor = anchor_of(map);
       anchor.reference = found.keyframe;
       if (const KeyFrame* k = map.keyframe(found.keyframe)) anchor.T_rw = k->T_cw;
@@ -492,9 +524,11 @@ TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
   {
     const TimedLock<std::shared_lock<std::shared_mutex>> lock(map.mutex(), result.times.shared);
     follow_corrections(map);
-    T_cw = predicted_pose();
-    if (initial_pose(frame, map, T_cw, matched, result.times) > 0) {
-      result.inliers = refine_with_local_map(frame, map, T_cw, matched, local, result);
+    T_cw = predicted_pose(frame.stamp);
+    const std::optional<PosePrior> prior = motion_prior(frame.stamp);
+    bool prior_used = false;
+    if (initial_pose(frame, map, T_cw, matched, result.times, prior ? &*prior : nullptr, &prior_used) > 0) {
+      result.inliers = refine_with_local_map(frame, map, T_cw, matched, local, result, prior_used ? &*prior : nullptr);
     }
     anchor = anchor_of(map);
   }

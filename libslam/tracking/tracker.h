@@ -106,12 +106,17 @@ class Tracker {
   bool initialize(TrackingFrame& frame, Map& map, TrackResult& result);
   // Not tracking (lost for good, or before the first map): relocalise anywhere, else start a map.
   void track_without_map(TrackingFrame& frame, Atlas& atlas, TrackResult& result);
-  std::size_t initial_pose(TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
-                           TrackTimes& times) const;
+  // `prior` (may be null) applies to the motion-model estimate; *prior_used tells whether the
+  // estimate came from there (else from the reference keyframe, which the prior does not pull).
+  std::size_t initial_pose(TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched, TrackTimes& times,
+                           const PosePrior* prior, bool* prior_used) const;
   std::size_t refine_with_local_map(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
-                                    std::vector<Id>& local, TrackResult& result) const;
+                                    std::vector<Id>& local, TrackResult& result, const PosePrior* prior) const;
   std::size_t optimise(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
-                       TrackTimes& times) const;
+                       TrackTimes& times, const PosePrior* prior = nullptr) const;
+  // The constant-velocity prediction as a pose prior (tracking.motion_prior_*), when there is a
+  // velocity from the frame just before and the prior is on.
+  std::optional<PosePrior> motion_prior(Timestamp stamp) const;
   bool relocalise_into(TrackingFrame& frame, Atlas& atlas, const std::vector<std::size_t>& maps, TrackResult& result);
   // Where a pose was estimated: the reference keyframe's pose then and the map's correction count.
   struct PoseAnchor {
@@ -133,10 +138,15 @@ class Tracker {
   Id make_keyframe(TrackingFrame& frame, Map& map, const SE3& T_cw, const std::vector<Id>& matched,
                    std::size_t min_new_points);
   void ensure_words(TrackingFrame& frame) const;
-  SE3 predicted_pose() const;
+  // The constant-velocity prediction for a frame at `stamp`: the last step's motion repeated once
+  // per frame since the last good one, or (tracking.motion_model_by_stamps) scaled by the time
+  // since then over the last step's duration (frame intervals vary: TUM's fr1 by +-20 %).
+  SE3 predicted_pose(Timestamp stamp) const;
   // Under the map's shared lock: a loop correction or global BA moved the map since the last
   // frame; the last pose follows the reference keyframe it was tracked against.
   void follow_corrections(const Map& map);
+  // The last frame's matched points and their keypoints' orientations (the motion model's candidates).
+  void remember_matches(const TrackingFrame& frame, const std::vector<Id>& matched);
   void remember_reference_pose(const Map& map);
 
   TrackingOptions options_;
@@ -151,8 +161,11 @@ class Tracker {
   SE3 last_T_cw_ = SE3::Identity();
   SE3 last_T_cr_ = SE3::Identity();  // the last pose relative to the reference keyframe
   std::uint64_t corrections_seen_ = 0;
-  std::optional<SE3> velocity_;  // T_last_cw * T_last_cw^-1 of the previous step
+  std::optional<SE3> velocity_;    // T_last_cw * T_last_cw^-1 of the previous step
+  double velocity_seconds_ = 0.0;  // the time that step took [s]
+  Timestamp last_stamp_;
   std::vector<Id> last_matched_;
+  std::vector<float> last_angles_;  // the keypoint orientation [deg] each of last_matched_ had in the last frame
   Id reference_ = kNoId;
   std::size_t last_keyframe_frame_ = 0;
   int lost_frames_ = 0;

@@ -17,10 +17,20 @@ struct TrackingOptions {
   double motion_radius_px = 7.0;     // search radius for the motion-model prediction, per level scale
   double local_map_radius_px = 3.0;  // search radius for local-map points, per level scale
   int min_motion_matches = 20;       // fewer: fall back to the reference keyframe
-  int min_inliers = 30;              // fewer after the local map: the frame is lost
-  int lost_after_frames = 30;        // recently lost this long (1 s at 30 Hz): start a new map
-  int motion_model_after_loss = 1;   // lost frames after which the motion model still predicts
-  int local_keyframes = 10;          // covisible keyframes added to the local map per matched one
+  // The motion-model search keeps only matches whose keypoint orientation changed like most
+  // others' since the last frame (ORB-SLAM's rotation-consistency check in frame-to-frame tracking).
+  bool motion_rotation_check = false;
+  // A prior pulling each tracked pose towards the constant-velocity prediction, this tight per
+  // frame (optim/pose_prior.h); 0 for either: no prior.
+  double motion_prior_rotation_deg = 0.0;
+  double motion_prior_translation_m = 0.0;
+  // The constant-velocity model scales the last step by the frames' time stamps (else: one step
+  // per frame, ORB-SLAM's model).
+  bool motion_model_by_stamps = false;
+  int min_inliers = 30;             // fewer after the local map: the frame is lost
+  int lost_after_frames = 30;       // recently lost this long (1 s at 30 Hz): start a new map
+  int motion_model_after_loss = 1;  // lost frames after which the motion model still predicts
+  int local_keyframes = 10;         // covisible keyframes added to the local map per matched one
   // Keyframes in the local map at most, those seeing most matched points first (0: no cap). 20
   // measured against 40 and none (docs/BENCHMARKS.md "Live speed"): same accuracy, half the
   // local-map search after two laps of the 3000-frame route; short sequences rarely reach it.
@@ -46,6 +56,13 @@ struct TrackingOptions {
     v("motion_radius_px", motion_radius_px, Spec("motion-model search radius [px per level scale]").positive());
     v("local_map_radius_px", local_map_radius_px, Spec("local-map search radius [px per level scale]").positive());
     v("min_motion_matches", min_motion_matches, Spec("matches to accept the motion model").range(3, 10000));
+    v("motion_rotation_check", motion_rotation_check,
+      Spec("motion-model matches must agree on the keypoint orientation change"));
+    v("motion_prior_rotation_deg", motion_prior_rotation_deg,
+      Spec("constant-velocity prior on rotation, per frame [deg] (0: none)").range(0.0, 180.0));
+    v("motion_prior_translation_m", motion_prior_translation_m,
+      Spec("constant-velocity prior on translation, per frame [m] (0: none)").range(0.0, 100.0));
+    v("motion_model_by_stamps", motion_model_by_stamps, Spec("constant-velocity model timed by frame stamps"));
     v("min_inliers", min_inliers, Spec("inliers to keep tracking").range(3, 10000));
     v("lost_after_frames", lost_after_frames, Spec("frames recently lost before a new map").range(1, 100000));
     v("motion_model_after_loss", motion_model_after_loss,

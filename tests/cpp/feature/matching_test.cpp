@@ -100,6 +100,11 @@ TEST(Matching, RotationHistogramDropsInconsistentMatches) {
   }
   const std::vector<Match> kept = filter_by_rotation(matches, a, b, 30, 1);
   EXPECT_EQ(kept.size(), 30u);
+  std::vector<float> rotations;
+  for (const Match& m : matches) rotations.push_back(b[m.train].angle - a[m.query].angle - 720.0f);  // any turn
+  const std::vector<Match> same = filter_by_rotation(matches, rotations, 30, 1);
+  ASSERT_EQ(same.size(), kept.size());
+  for (std::size_t i = 0; i < same.size(); ++i) EXPECT_EQ(same[i].query, kept[i].query);
 }
 
 TEST(Matching, GridRadiusQueryEqualsBruteForce) {

@@ -5,6 +5,7 @@
 #include "core/error.h"
 #include "optim/bundle_adjustment.h"
 #include "optim/pose_optimizer.h"
+#include "optim/pose_prior.h"
 #include "optim/reprojection.h"
 #include "optim/triangulation.h"
 
@@ -138,6 +139,70 @@ TEST(PoseOptimizer, RecoversThePoseFromStereoMeasurementsWithOutliers) { expect_
 TEST(PoseOptimizer, RecoversThePoseFromMonoMeasurementsWithOutliers) { expect_recovers_pose(false); }
 
 TEST(PoseOptimizer, RejectsAnEmptyProblem) { EXPECT_THROW(optimize_pose(SE3::Identity(), {}, kModel), Error); }
+
+TEST(PosePrior, AnalyticJacobianMatchesNumericDifferentiation) {
+  const SE3 predicted = some_pose();
+  for (const double size : {0.0, 0.02, 0.2}) {  // at, near and away from the prediction
+    const SE3 pose =
+        se3_exp((Eigen::Matrix<double, 6, 1>() << size, -size, 0.5 * size, 2 * size, size, -size).finished()) *
+        predicted;
+    const PosePriorResidual residual(PosePrior{predicted, 0.02, 0.01});
+    PoseBlock block = pose_to_block(pose);
+    double* parameters[1] = {block.data()};
+    Eigen::Matrix<double, 6, kPoseAmbient, Eigen::RowMajor> J;
+    double* jacobians[1] = {J.data()};
+    Eigen::Matrix<double, 6, 1> r0;
+    ASSERT_TRUE(residual.Evaluate(parameters, r0.data(), jacobians));
+    const Se3Manifold manifold;
+    for (int k = 0; k < kPoseTangent; ++k) {
+      Eigen::Matrix<double, 6, 1> delta = Eigen::Matrix<double, 6, 1>::Zero();
+      PoseBlock plus, minus;
+      delta(k) = kStep;
+      manifold.Plus(block.data(), delta.data(), plus.data());
+      delta(k) = -kStep;
+      manifold.Plus(block.data(), delta.data(), minus.data());
+      Eigen::Matrix<double, 6, 1> r_plus, r_minus;
+      double* p_plus[1] = {plus.data()};
+      double* p_minus[1] = {minus.data()};
+      residual.Evaluate(p_plus, r_plus.data(), nullptr);
+      residual.Evaluate(p_minus, r_minus.data(), nullptr);
+      const Eigen::Matrix<double, 6, 1> numeric = (r_plus - r_minus) / (2 * kStep);
+      EXPECT_LT((numeric - J.block<6, 1>(0, k)).norm(), 1e-5 * std::max(1.0, numeric.norm()))
+          << "error size " << size << ", column " << k;
+    }
+    if (size == 0.0) EXPECT_LT(r0.norm(), 1e-12);
+  }
+  EXPECT_THROW(PosePriorResidual(PosePrior{predicted, 0.0, 0.01}), Error);
+}
+
+// Points on one fronto-parallel plane seen by a mono camera: rotating about the vertical axis
+// and moving sideways by depth x angle shift the image points almost alike, so noise moves the
+// pose along that direction; a prior at the true pose holds it, a vanishing one changes nothing.
+TEST(PosePrior, HoldsAPoseThatTheImagePointsLeaveLooselyDetermined) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> xy(-0.4, 0.4);
+  std::normal_distribution<double> noise(0.0, 2.0);
+  const SE3 truth = some_pose();
+  std::vector<PoseObservation> observations;
+  for (int i = 0; i < 40; ++i) {
+    const Eigen::Vector3d p_c(xy(rng), xy(rng), 3.0);
+    double predicted[2];
+    project(kModel, p_c, 2, predicted, nullptr);
+    observations.push_back(
+        {truth.inverse() * p_c, {{predicted[0] + noise(rng), predicted[1] + noise(rng)}, -1.0, 1.0}});
+  }
+  const auto error_m = [&](const PoseResult& r) {
+    return (r.T_cw.inverse().translation() - truth.inverse().translation()).norm();
+  };
+  const PoseResult free = optimize_pose(truth, observations, kModel);
+  const PosePrior tight{truth, 0.5 * M_PI / 180.0, 0.005};
+  const PoseResult held = optimize_pose(truth, observations, kModel, PoseOptimizerOptions{}, &tight);
+  EXPECT_GT(error_m(free), 0.03);  // the ambiguity is real here
+  EXPECT_LT(error_m(held), 0.5 * error_m(free));
+  const PosePrior vanishing{truth, 1e6, 1e6};
+  const PoseResult same = optimize_pose(truth, observations, kModel, PoseOptimizerOptions{}, &vanishing);
+  EXPECT_LT((same.T_cw.translation() - free.T_cw.translation()).norm(), 1e-6);
+}
 
 TEST(Triangulation, RecoversPointsWithinNoise) {
   const SE3 T1 = SE3::Identity();

@@ -28,9 +28,9 @@ Tracker make_tracker(const TrackingOptions& options = {}) {
                  kScales);
 }
 
-TEST(Tracker, InitialisesOnTheFirstFrameAndFollowsAConstantVelocityPath) {
+void expect_follows_a_constant_velocity_path(const TrackingOptions& options) {
   const SyntheticWorld world(800);
-  Tracker tracker = make_tracker();
+  Tracker tracker = make_tracker(options);
   Atlas atlas;
   for (std::size_t i = 0; i < 25; ++i) {
     const SE3 truth = camera_pose({0.02 * static_cast<double>(i), 0.0, 0.0}, 0.004 * static_cast<double>(i));
@@ -50,6 +50,21 @@ TEST(Tracker, InitialisesOnTheFirstFrameAndFollowsAConstantVelocityPath) {
     EXPECT_GT(result.inliers, 300u);
   }
   EXPECT_EQ(atlas.size(), 1u);
+}
+
+TEST(Tracker, InitialisesOnTheFirstFrameAndFollowsAConstantVelocityPath) {
+  expect_follows_a_constant_velocity_path(TrackingOptions{});
+}
+
+// The handheld candidates (rotation-consistent motion-model matches, a constant-velocity prior,
+// the model timed by stamps) keep an exact path exact: on it the prediction is the truth.
+TEST(Tracker, FollowsTheSamePathWithTheRotationCheckThePriorAndStampTiming) {
+  TrackingOptions options;
+  options.motion_rotation_check = true;
+  options.motion_prior_rotation_deg = 2.0;
+  options.motion_prior_translation_m = 0.01;
+  options.motion_model_by_stamps = true;
+  expect_follows_a_constant_velocity_path(options);
 }
 
 // A sudden turn the constant-velocity prediction cannot follow (tens of pixels off): tracking
