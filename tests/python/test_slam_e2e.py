@@ -149,6 +149,39 @@ def test_sequential_runs_are_byte_identical(binary, sim_rgbd, tmp_path):
         assert (tmp_path / "a" / output).read_bytes() == (tmp_path / "b" / output).read_bytes(), output
 
 
+# The handheld scenario's seed 4 turns at up to 187 deg/s from its fourth frame (tools/stillpoint/sim/
+# motion.py): the shortest generated sequence that shows the fast-handheld weakness (issue #21).
+HANDHELD_SEED, HANDHELD_FRAMES = 4, 120
+HANDHELD_MIN_TRACKED = 0.7  # measured 90 of 120 frames (the rest lost, then relocalised), one map
+HANDHELD_TARGET_ATE_M = 0.02  # the issue's target on the handheld scenario
+
+
+@pytest.fixture(scope="module")
+def sim_handheld(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("sim") / "handheld"
+    generate(SimRequest(out, "handheld", "kinect", frames=HANDHELD_FRAMES, seed=HANDHELD_SEED))
+    return out
+
+
+def test_a_fast_handheld_burst_is_survived_in_one_map(binary, sim_handheld, tmp_path):
+    out = tmp_path / "run"
+    slam(binary, sim_handheld / "camera.yaml", sim_handheld, out, "--set", "loop.enabled=false")
+    summary = json.loads((out / "run.json").read_text())["summary"]
+    assert summary["maps"] == 1
+    assert summary["tracked"] >= HANDHELD_MIN_TRACKED * HANDHELD_FRAMES
+
+
+@pytest.mark.xfail(
+    strict=True, reason="issue #21: frames of the burst are lost or accepted off (docs/BENCHMARKS.md)"
+)
+def test_a_fast_handheld_burst_is_tracked_whole_within_the_target(binary, sim_handheld, tmp_path):
+    out = tmp_path / "run"
+    slam(binary, sim_handheld / "camera.yaml", sim_handheld, out, "--set", "loop.enabled=false")
+    rmse, _ = ate(sim_handheld / "groundtruth.txt", out / "CameraTrajectory.txt", sim_handheld)
+    summary = json.loads((out / "run.json").read_text())["summary"]
+    assert summary["tracked"] == HANDHELD_FRAMES and rmse <= HANDHELD_TARGET_ATE_M
+
+
 def test_threaded_mode_runs_and_writes_every_output(binary, sim_rgbd, tmp_path):
     out = tmp_path / "threaded"
     result = subprocess.run(
