@@ -147,29 +147,12 @@ TEST(PosePrior, AnalyticJacobianMatchesNumericDifferentiation) {
         se3_exp((Eigen::Matrix<double, 6, 1>() << size, -size, 0.5 * size, 2 * size, size, -size).finished()) *
         predicted;
     const PosePriorResidual residual(PosePrior{predicted, 0.02, 0.01});
+    SCOPED_TRACE(size);
+    expect_jacobians_match<6>(residual, pose_to_block(pose), Eigen::Vector3d::Zero(), false);
     PoseBlock block = pose_to_block(pose);
     double* parameters[1] = {block.data()};
-    Eigen::Matrix<double, 6, kPoseAmbient, Eigen::RowMajor> J;
-    double* jacobians[1] = {J.data()};
     Eigen::Matrix<double, 6, 1> r0;
-    ASSERT_TRUE(residual.Evaluate(parameters, r0.data(), jacobians));
-    const Se3Manifold manifold;
-    for (int k = 0; k < kPoseTangent; ++k) {
-      Eigen::Matrix<double, 6, 1> delta = Eigen::Matrix<double, 6, 1>::Zero();
-      PoseBlock plus, minus;
-      delta(k) = kStep;
-      manifold.Plus(block.data(), delta.data(), plus.data());
-      delta(k) = -kStep;
-      manifold.Plus(block.data(), delta.data(), minus.data());
-      Eigen::Matrix<double, 6, 1> r_plus, r_minus;
-      double* p_plus[1] = {plus.data()};
-      double* p_minus[1] = {minus.data()};
-      residual.Evaluate(p_plus, r_plus.data(), nullptr);
-      residual.Evaluate(p_minus, r_minus.data(), nullptr);
-      const Eigen::Matrix<double, 6, 1> numeric = (r_plus - r_minus) / (2 * kStep);
-      EXPECT_LT((numeric - J.block<6, 1>(0, k)).norm(), 1e-5 * std::max(1.0, numeric.norm()))
-          << "error size " << size << ", column " << k;
-    }
+    ASSERT_TRUE(residual.Evaluate(parameters, r0.data(), nullptr));
     if (size == 0.0) EXPECT_LT(r0.norm(), 1e-12);
   }
   EXPECT_THROW(PosePriorResidual(PosePrior{predicted, 0.0, 0.01}), Error);
