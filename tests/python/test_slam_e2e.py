@@ -152,7 +152,7 @@ def test_sequential_runs_are_byte_identical(binary, sim_rgbd, tmp_path):
 # The handheld scenario's seed 4 turns at up to 187 deg/s from its fourth frame (tools/stillpoint/sim/
 # motion.py): the shortest generated sequence that shows the fast-handheld weakness (issue #21).
 HANDHELD_SEED, HANDHELD_FRAMES = 4, 120
-HANDHELD_MIN_TRACKED = 0.7  # measured 90 of 120 frames (the rest lost, then relocalised), one map
+HANDHELD_MIN_TRACKED = 0.7  # measured 90 of 120 frames (lost at frame 3, a new map from 33), one map
 HANDHELD_TARGET_ATE_M = 0.02  # the issue's target on the handheld scenario
 
 

@@ -153,7 +153,9 @@ TEST(PosePrior, AnalyticJacobianMatchesNumericDifferentiation) {
     double* parameters[1] = {block.data()};
     Eigen::Matrix<double, 6, 1> r0;
     ASSERT_TRUE(residual.Evaluate(parameters, r0.data(), nullptr));
-    if (size == 0.0) EXPECT_LT(r0.norm(), 1e-12);
+    if (size == 0.0) {
+      EXPECT_LT(r0.norm(), 1e-12);
+    }
   }
   EXPECT_THROW(PosePriorResidual(PosePrior{predicted, 0.0, 0.01}), Error);
 }

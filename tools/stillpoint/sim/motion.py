@@ -128,7 +128,7 @@ SHAKE_ROTATION_DEG = 0.25  # [deg] amplitude per term and axis
 SHAKE_TRANSLATION_M = 0.0015  # [m] amplitude per term and axis
 STEP_FREQUENCY_HZ = 0.9  # the walker's sideways sway (one left-right cycle per two steps)
 STEP_SWAY_M = 0.012  # [m]
-HANDHELD_HEADING_OFFSET_DEG = -45.0  # [deg] the carrier looks this far right of the walking direction (outward)
+HANDHELD_HEADING_OFFSET_DEG = -45.0  # [deg] the carrier looks this far right of the walking direction
 RATE_CALIBRATION_STEP_S = 1.0 / 300.0  # sampling of the look-around's rate when scaling it
 
 
