@@ -135,6 +135,7 @@ ordered_json summary_json(const RunRecordSummary& s) {
       {"returns", s.returns},
       {"lost_seconds", s.lost_seconds},
       {"loops", s.loops},
+      {"merges", s.merges},
       {"cpu_seconds", cpu_json(s.cpu_seconds)},
       {"stream", s.stream ? ordered_json{{"socket", *s.stream}, {"sent", s.stream_sent}, {"dropped", s.stream_dropped}}
                           : ordered_json()}};
@@ -152,10 +153,8 @@ ordered_json global_ba_json(const std::optional<GlobalBaRecord>& g) {
           {"times_ms", {{"solve", g->solve_ms}, {"apply", g->apply_ms}}}};
 }
 
-ordered_json loops_json(const std::vector<LoopRecord>& loops) {
-  ordered_json out = ordered_json::array();
-  for (const LoopRecord& l : loops) {
-    out.push_back({{"frame", l.frame},
+ordered_json loop_json(const LoopRecord& l) {
+  ordered_json out{{"frame", l.frame},
                    {"map", l.map},
                    {"keyframe", l.keyframe},
                    {"candidate", l.candidate},
@@ -171,9 +170,20 @@ ordered_json loops_json(const std::vector<LoopRecord>& loops) {
                    {"loop_links", l.loop_links},
                    {"graph", {{"keyframes", l.graph_keyframes}, {"edges", l.graph_edges}}},
                    {"correction", {{"translation_m", l.translation_m}, {"rotation_deg", l.rotation_deg}}},
-                   {"times_ms", {{"detect", l.detect_ms}, {"correct", l.correct_ms}}},
-                   {"global_ba", global_ba_json(l.global_ba)}});
+                   {"times_ms", {{"detect", l.detect_ms}, {l.merge ? "merge" : "correct", l.correct_ms}}},
+                   {"global_ba", global_ba_json(l.global_ba)}};
+  if (l.merge) {
+    out["from_map"] = l.merge->from;
+    out["moved"] = {{"keyframes", l.merge->keyframes_moved}, {"points", l.merge->points_moved}};
+    out["frame_kept"] = l.merge->moved_into_other ? "from_map" : "map";
+    out["welding"] = {{"keyframes", l.merge->welding_keyframes}, {"ba_outliers", l.merge->ba_outliers}};
   }
+  return out;
+}
+
+ordered_json loops_json(const std::vector<LoopRecord>& loops) {
+  ordered_json out = ordered_json::array();
+  for (const LoopRecord& l : loops) out.push_back(loop_json(l));
   return out;
 }
 
@@ -211,6 +221,7 @@ std::string run_record_json(const RunRecord& record) {
                           {"summary", summary_json(record.summary)},
                           {"map_links", links_json(record.links)},
                           {"loops", loops_json(record.loops)},
+                          {"merges", loops_json(record.merges)},
                           {"skipped", record.skipped}};
   std::string out = "{";
   for (const auto& [key, value] : head.items()) out += "\n  " + ordered_json(key).dump() + ": " + value.dump() + ",";

@@ -101,7 +101,16 @@ struct GlobalBaRecord {
   double solve_ms = 0, apply_ms = 0;
 };
 
-// One loop closed (loop/loop_closer.h).
+// What a merge adds to its record (loop/map_merger.h): the map merged away and what moved.
+struct MergeDetails {
+  std::size_t from = 0;  // the map merged into LoopRecord::map (its candidate's ids are from's)
+  std::size_t keyframes_moved = 0, points_moved = 0;
+  bool moved_into_other = false;  // LoopRecord::map moved into from's frame (from is older)
+  std::size_t welding_keyframes = 0, ba_outliers = 0;
+};
+
+// One loop closed (loop/loop_closer.h), or two maps merged (`merge`; the correction is then the
+// change of frame of the map that moved, and correct_ms the whole merge).
 struct LoopRecord {
   std::size_t frame = 0;  // the frame the loop's keyframe was made from
   std::size_t map = 0;
@@ -113,6 +122,7 @@ struct LoopRecord {
   double translation_m = 0.0, rotation_deg = 0.0;  // the keyframe's correction
   double detect_ms = 0, correct_ms = 0;
   std::optional<GlobalBaRecord> global_ba;  // null: global BA off
+  std::optional<MergeDetails> merge;
 };
 
 struct RunRecordSummary {
@@ -123,6 +133,7 @@ struct RunRecordSummary {
   std::size_t returns = 0;          // relocalisations into an older map (a map started after a loss found its way back)
   double lost_seconds = 0.0;        // time between losing track and tracking again (or the end), summed
   std::size_t loops = 0;            // loops closed
+  std::size_t merges = 0;           // maps merged into another (`maps` counts the maps left)
   // CPU time [s] per thread from the OS (main: preparation + tracking; reader, mapping, loop,
   // global_ba when threaded) and of the whole process (the rest: segmentation, OpenCV and solver
   // worker threads).
@@ -151,6 +162,7 @@ struct RunRecord {
   std::vector<KeyframeRecord> keyframes;
   std::vector<MapLinkRecord> links;
   std::vector<LoopRecord> loops;
+  std::vector<LoopRecord> merges;  // with `merge`
 };
 
 // Seconds without tracking after it had started: from the last tracked frame before each loss to

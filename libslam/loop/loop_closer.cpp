@@ -19,12 +19,6 @@ using Edge = std::pair<Id, Id>;  // (lower id, higher id)
 
 Edge edge(Id a, Id b) { return a < b ? Edge{a, b} : Edge{b, a}; }
 
-std::map<Id, SE3> keyframe_poses(const Map& map) {
-  std::map<Id, SE3> poses;
-  for (const auto& [id, k] : map.keyframes()) poses.emplace(id, k.T_cw);
-  return poses;
-}
-
 std::set<Edge> covisibility_links(const Map& map, const std::set<Id>& keyframes) {
   std::set<Edge> links;
   for (Id id : keyframes) {
@@ -64,6 +58,12 @@ std::vector<PoseGraphEdge> essential_edges(const Map& map, const std::map<Id, st
 }
 
 }  // namespace
+
+std::map<Id, SE3> keyframe_poses(const Map& map) {
+  std::map<Id, SE3> poses;
+  for (const auto& [id, k] : map.keyframes()) poses.emplace(id, k.T_cw);
+  return poses;
+}
 
 std::map<Id, Id> point_references(const Map& map, const std::map<Id, Id>& assigned) {
   std::map<Id, Id> reference;
@@ -138,7 +138,8 @@ std::map<Id, Id> move_window(const std::set<Id>& window, const SE3& correction, 
 
 }  // namespace
 
-void LoopCloser::optimise_essential_graph(Map& map, Id fixed_keyframe, const std::map<Id, SE3>& original,
+void LoopCloser::optimise_essential_graph(Map& map, const std::set<Id>& fixed_keyframes,
+                                          const std::map<Id, SE3>& original,
                                           const std::set<std::pair<Id, Id>>& new_links,
                                           const std::map<Id, Id>& corrected_by, LoopCorrection& out) const {
   const std::map<Id, SE3> before = keyframe_poses(map);
@@ -148,7 +149,7 @@ void LoopCloser::optimise_essential_graph(Map& map, Id fixed_keyframe, const std
   for (const auto& [id, T_cw] : before) {
     node.emplace(id, initial.size());
     initial.push_back(T_cw);
-    fixed.push_back(id == fixed_keyframe);
+    fixed.push_back(fixed_keyframes.count(id) > 0);
   }
   const std::vector<PoseGraphEdge> edges =
       essential_edges(map, node, original, initial, new_links, options_.strong_covisibility);
@@ -178,8 +179,17 @@ LoopCorrection LoopCloser::correct(const LoopMatch& match, Map& map) const {
   for (const auto& [other, weight] : k->covisible) window.insert(other);
   const std::map<Id, Id> corrected_by = move_window(window, k->T_cw.inverse() * T_kw_corrected, original, map);
   out.window = window.size();
-  const std::set<Edge> links_before = covisibility_links(map, window);
+  const std::set<Edge> new_links = weld(match, window, map, out);
 
+  // 4.-5. The essential graph, then every point with its keyframe.
+  optimise_essential_graph(map, {match.candidate}, original, new_links, corrected_by, out);
+  map.note_correction();
+  return out;
+}
+
+std::set<std::pair<Id, Id>> LoopCloser::weld(const LoopMatch& match, const std::set<Id>& window, Map& map,
+                                             LoopCorrection& out) const {
+  const std::set<Edge> links_before = covisibility_links(map, window);
   // 2. Fusion with the candidate's window.
   const std::vector<Id> loop_side =
       map.best_covisible(match.candidate, static_cast<std::size_t>(options_.window_keyframes));
@@ -202,11 +212,7 @@ LoopCorrection LoopCloser::correct(const LoopMatch& match, Map& map) const {
   out.loop_links = new_links.size();
   map.keyframe(match.keyframe)->loop_edges.insert(match.candidate);
   map.keyframe(match.candidate)->loop_edges.insert(match.keyframe);
-
-  // 4.-5. The essential graph, then every point with its keyframe.
-  optimise_essential_graph(map, match.candidate, original, new_links, corrected_by, out);
-  map.note_correction();
-  return out;
+  return new_links;
 }
 
 }  // namespace sp

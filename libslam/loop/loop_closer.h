@@ -47,13 +47,21 @@ class LoopCloser {
   // Under the map's exclusive lock. `match` comes from LoopDetector::detect on the same map.
   LoopCorrection correct(const LoopMatch& match, Map& map) const;
 
+  // The steps map merging shares (loop/map_merger.h), with both sides in one map by then:
+  // Steps 2 and 3 for the window `window` of match.keyframe (already in place): fusion with the
+  // candidate's window, connections, the loop edge; returns the new links across.
+  std::set<std::pair<Id, Id>> weld(const LoopMatch& match, const std::set<Id>& window, Map& map,
+                                   LoopCorrection& out) const;
+  // Steps 4 and 5 with the keyframes `fixed` held; `original`: the poses every edge keeps the
+  // relative pose of (except `new_links`, which keep the present one); `corrected_by`: points that
+  // move with the given keyframe rather than the one that created them.
+  void optimise_essential_graph(Map& map, const std::set<Id>& fixed, const std::map<Id, SE3>& original,
+                                const std::set<std::pair<Id, Id>>& new_links, const std::map<Id, Id>& corrected_by,
+                                LoopCorrection& out) const;
+
  private:
   std::size_t fuse_into(Id keyframe, const std::vector<Id>& points, Map& map, LoopCorrection& out) const;
   void fuse_match(Id keyframe, std::size_t keypoint, Id loop_point, Map& map, LoopCorrection& out) const;
-  // Steps 4 and 5 with `fixed_keyframe` held; `original`: the poses before the correction.
-  void optimise_essential_graph(Map& map, Id fixed_keyframe, const std::map<Id, SE3>& original,
-                                const std::set<std::pair<Id, Id>>& new_links, const std::map<Id, Id>& corrected_by,
-                                LoopCorrection& out) const;
 
   LoopOptions options_;
   PinholeCamera camera_;
@@ -63,6 +71,9 @@ class LoopCloser {
 // Keyframe poses T_iw before and after a step, and the points that move with each keyframe:
 // x' = T_iw'^-1 T_iw x (loop correction, essential graph and global BA all move points this way).
 void move_points_with_keyframes(Map& map, const std::map<Id, SE3>& before, const std::map<Id, Id>& reference);
+
+// Every keyframe's pose T_cw, by id.
+std::map<Id, SE3> keyframe_poses(const Map& map);
 
 // Per point: the keyframe it moves with (`assigned` first, else the keyframe that created it, else
 // its first observer).

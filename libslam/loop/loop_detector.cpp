@@ -56,29 +56,31 @@ std::vector<Id> LoopDetector::window_of(const Map& map, Id candidate) const {
   return map.points_seen_by(keyframes);
 }
 
-std::size_t LoopDetector::guided_search(const KeyFrame& k, const Map& map, const std::vector<Id>& window, SE3& T_kw,
+std::size_t LoopDetector::guided_search(const KeyFrame& k, const Map& target, const std::vector<Id>& window, SE3& T_kw,
                                         std::vector<Id>& matched) const {
   const TrackingFrame frame = frame_view(k);
   if (matched.size() != k.features.size()) matched.assign(k.features.size(), kNoId);
   std::size_t inliers = 0;
   for (int round = 0; round < 2; ++round) {
-    search_.match_by_projection(frame, window, map, T_kw, options_.search_radius_px, matched);
-    inliers = search_.optimize(frame, map, T_kw, matched);
+    search_.match_by_projection(frame, window, target, T_kw, options_.search_radius_px, matched);
+    inliers = search_.optimize(frame, target, T_kw, matched);
     if (inliers == 0) break;
   }
   return inliers;
 }
 
-std::optional<LoopMatch> LoopDetector::verify(const KeyFrame& k, const Map& map, const KeyFrame& candidate,
+std::optional<LoopMatch> LoopDetector::verify(const KeyFrame& k, const Sides& sides, const KeyFrame& candidate,
                                               double score) const {
+  const Map& own = sides.own;
+  const Map& target = sides.target;
   std::vector<bool> usable(k.points.size(), false);
-  for (std::size_t i = 0; i < k.points.size(); ++i) usable[i] = has_point(map, k, i);
+  for (std::size_t i = 0; i < k.points.size(); ++i) usable[i] = has_point(own, k, i);
   std::vector<Match> matches =
       match_by_words(k.features.descriptors, k.words, k.features.keypoints, usable, candidate.features.descriptors,
                      candidate.words, candidate.features.keypoints);
   matches.erase(
       std::remove_if(matches.begin(), matches.end(),
-                     [&](const Match& m) { return !has_point(map, candidate, static_cast<std::size_t>(m.train)); }),
+                     [&](const Match& m) { return !has_point(target, candidate, static_cast<std::size_t>(m.train)); }),
       matches.end());
   LoopMatch out;
   out.keyframe = k.id;
@@ -92,8 +94,8 @@ std::optional<LoopMatch> LoopDetector::verify(const KeyFrame& k, const Map& map,
   for (const Match& m : matches) {
     const auto i = static_cast<std::size_t>(m.query), j = static_cast<std::size_t>(m.train);
     PointPair p;
-    p.a = k.T_cw * map.point(k.points[i])->position;
-    p.b = candidate.T_cw * map.point(candidate.points[j])->position;
+    p.a = k.T_cw * own.point(k.points[i])->position;
+    p.b = candidate.T_cw * target.point(candidate.points[j])->position;
     p.uv_a = k.features.undistorted[i];
     p.uv_b = candidate.features.undistorted[j];
     p.sigma_a = scales[static_cast<std::size_t>(k.features.keypoints[i].octave)];
@@ -116,7 +118,7 @@ std::optional<LoopMatch> LoopDetector::verify(const KeyFrame& k, const Map& map,
           candidate.points[static_cast<std::size_t>(matches[n].train)];
   }
   SE3 T_kw = estimate.S_ab.rigid() * candidate.T_cw;
-  out.inliers = guided_search(k, map, window_of(map, candidate.id), T_kw, out.matched);
+  out.inliers = guided_search(k, target, window_of(target, candidate.id), T_kw, out.matched);
   if (out.inliers < static_cast<std::size_t>(options_.min_inliers)) return std::nullopt;
   out.T_kc = T_kw * candidate.T_cw.inverse();
   return out;
@@ -135,56 +137,91 @@ bool LoopDetector::plausible(const KeyFrame& k, const Map& map, const LoopMatch&
   return (corrected_centre - k.centre()).norm() <= options_.drift_floor_m + options_.max_drift_ratio * path;
 }
 
-std::size_t LoopDetector::confirm_with_neighbours(const KeyFrame& k, const Map& map, const LoopMatch& match) const {
-  const KeyFrame* candidate = map.keyframe(match.candidate);
+std::size_t LoopDetector::confirm_with_neighbours(const KeyFrame& k, const Sides& sides, const LoopMatch& match) const {
+  const KeyFrame* candidate = sides.target.keyframe(match.candidate);
   if (!candidate) return 0;
   const SE3 T_kw_corrected = match.T_kc * candidate->T_cw;
-  const std::vector<Id> window = window_of(map, match.candidate);
+  const std::vector<Id> window = window_of(sides.target, match.candidate);
   std::size_t confirmed = 0;
-  for (Id id : map.best_covisible(k.id, kConfirmingNeighbours)) {
-    const KeyFrame* n = map.keyframe(id);
+  for (Id id : sides.own.best_covisible(k.id, kConfirmingNeighbours)) {
+    const KeyFrame* n = sides.own.keyframe(id);
     if (!n) continue;
     SE3 T_nw = n->T_cw * k.T_cw.inverse() * T_kw_corrected;
     std::vector<Id> matched;
-    if (guided_search(*n, map, window, T_nw, matched) >= static_cast<std::size_t>(options_.confirm_min_inliers))
+    if (guided_search(*n, sides.target, window, T_nw, matched) >=
+        static_cast<std::size_t>(options_.confirm_min_inliers))
       ++confirmed;
   }
   return confirmed;
 }
 
-std::optional<LoopMatch> LoopDetector::carry_forward(const KeyFrame& k, const Map& map,
+std::optional<LoopMatch> LoopDetector::carry_forward(const KeyFrame& k, const Sides& sides,
                                                      const LoopMatch& pending) const {
-  const KeyFrame* earlier = map.keyframe(pending.keyframe);
-  const KeyFrame* candidate = map.keyframe(pending.candidate);
+  const KeyFrame* earlier = sides.own.keyframe(pending.keyframe);
+  const KeyFrame* candidate = sides.target.keyframe(pending.candidate);
   if (!earlier || !candidate) return std::nullopt;
   // The drift between the earlier keyframe and this one is small: carry its correction over.
   SE3 T_kw = k.T_cw * earlier->T_cw.inverse() * pending.T_kc * candidate->T_cw;
   LoopMatch out = pending;
   out.keyframe = k.id;
-  out.inliers = guided_search(k, map, window_of(map, pending.candidate), T_kw, out.matched);
+  out.inliers = guided_search(k, sides.target, window_of(sides.target, pending.candidate), T_kw, out.matched);
   if (out.inliers < static_cast<std::size_t>(options_.confirm_min_inliers)) return std::nullopt;
   out.T_kc = T_kw * candidate->T_cw.inverse();
   return out;
+}
+
+std::optional<LoopMatch> LoopDetector::advance(std::optional<Pending>& pending, const KeyFrame& k, const Sides& sides,
+                                               LoopDetection& detection) const {
+  if (auto carried = carry_forward(k, sides, pending->match)) {
+    carried->confirmations = pending->match.confirmations + 1;
+    pending->match = *carried;
+  }
+  ++pending->tried;
+  std::optional<LoopMatch> out;
+  if (pending->match.confirmations >= static_cast<std::size_t>(options_.confirmations)) {
+    if (pending->match.keyframe == k.id) out = pending->match;
+    pending.reset();
+  } else if (pending->tried >= options_.pending_keyframes) {
+    pending.reset();
+  }
+  detection.pending = pending.has_value();
+  return out;
+}
+
+std::optional<LoopMatch> LoopDetector::try_candidates(const KeyFrame& k, const Sides& sides,
+                                                      const std::vector<PlaceCandidate>& candidates, bool check_drift,
+                                                      std::optional<Pending>& pending, LoopDetection& detection) const {
+  std::size_t tried = 0;
+  for (const PlaceCandidate& c : candidates) {
+    if (tried++ == static_cast<std::size_t>(options_.max_candidates)) break;
+    const KeyFrame* candidate = sides.target.keyframe(c.keyframe);
+    if (!candidate) continue;
+    std::optional<LoopMatch> match = verify(k, sides, *candidate, c.score);
+    if (!match) continue;
+    ++detection.verified;
+    if (check_drift && !plausible(k, sides.own, *match)) {
+      ++detection.implausible;
+      continue;
+    }
+    match->confirmations = confirm_with_neighbours(k, sides, *match);
+    if (match->confirmations >= static_cast<std::size_t>(options_.confirmations)) return match;
+    if (options_.pending_keyframes > 0) {
+      pending = Pending{std::move(*match), 0};
+      detection.pending = true;
+      return std::nullopt;
+    }
+  }
+  return std::nullopt;
 }
 
 LoopDetection LoopDetector::detect(Id keyframe, const Map& map) {
   LoopDetection detection;
   const KeyFrame* k = map.keyframe(keyframe);
   if (!k || k->bow.empty()) return detection;
+  const Sides sides{map, map};
   if (pending_) {
-    if (auto carried = carry_forward(*k, map, pending_->match)) {
-      carried->confirmations = pending_->match.confirmations + 1;
-      pending_->match = *carried;
-    }
-    ++pending_->tried;
-    if (pending_->match.confirmations >= static_cast<std::size_t>(options_.confirmations)) {
-      if (pending_->match.keyframe == keyframe) detection.loop = pending_->match;
-      pending_.reset();
-      return detection;
-    }
-    if (pending_->tried >= options_.pending_keyframes) pending_.reset();
-    detection.pending = pending_.has_value();
-    if (pending_) return detection;
+    detection.loop = advance(pending_, *k, sides, detection);
+    if (detection.loop || detection.pending) return detection;
   }
   if (keyframe <= quiet_until_ || map.keyframes().size() < static_cast<std::size_t>(options_.min_keyframes))
     return detection;
@@ -196,28 +233,34 @@ LoopDetection LoopDetector::detect(Id keyframe, const Map& map) {
   };
   const std::vector<PlaceCandidate> candidates = map.place_candidates(k->bow, query, excluded);
   detection.candidates = candidates.size();
-  std::size_t tried = 0;
-  for (const PlaceCandidate& c : candidates) {
-    if (tried++ == static_cast<std::size_t>(options_.max_candidates)) break;
-    const KeyFrame* candidate = map.keyframe(c.keyframe);
-    if (!candidate) continue;
-    std::optional<LoopMatch> match = verify(*k, map, *candidate, c.score);
-    if (!match) continue;
-    ++detection.verified;
-    if (!plausible(*k, map, *match)) {
-      ++detection.implausible;
-      continue;
+  detection.loop = try_candidates(*k, sides, candidates, true, pending_, detection);
+  return detection;
+}
+
+LoopDetection LoopDetector::detect_merge(Id keyframe, const Map& map, const std::vector<OtherMap>& others) {
+  LoopDetection detection;
+  const KeyFrame* k = map.keyframe(keyframe);
+  if (!k || k->bow.empty()) return detection;
+  if (pending_merge_) {
+    const std::size_t target = pending_merge_->match.candidate_map;
+    const auto other = std::find_if(others.begin(), others.end(), [&](const OtherMap& o) { return o.index == target; });
+    if (other == others.end()) {
+      pending_merge_.reset();
+    } else {
+      detection.loop = advance(pending_merge_, *k, Sides{map, *other->map}, detection);
+      if (detection.loop || detection.pending) return detection;
     }
-    match->confirmations = confirm_with_neighbours(*k, map, *match);
-    if (match->confirmations >= static_cast<std::size_t>(options_.confirmations)) {
-      detection.loop = std::move(match);
-      return detection;
-    }
-    if (options_.pending_keyframes > 0) {
-      pending_ = Pending{std::move(*match), 0};
-      detection.pending = true;
-      return detection;
-    }
+  }
+  if (map.keyframes().size() < static_cast<std::size_t>(options_.merge_min_keyframes)) return detection;
+  PlaceQueryOptions query = place_.query();
+  query.min_score = weakest_neighbour_score(*k, map);
+  for (const OtherMap& other : others) {
+    const std::vector<PlaceCandidate> candidates = other.map->place_candidates(k->bow, query);
+    detection.candidates += candidates.size();
+    detection.loop = try_candidates(*k, Sides{map, *other.map}, candidates, false, pending_merge_, detection);
+    if (pending_merge_) pending_merge_->match.candidate_map = other.index;
+    if (detection.loop) detection.loop->candidate_map = other.index;
+    if (detection.loop || detection.pending) return detection;
   }
   return detection;
 }

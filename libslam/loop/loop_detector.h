@@ -20,7 +20,11 @@
 //     With loop.confirmations of them the loop is detected at once; otherwise C stays pending and the
 //     next keyframes (loop.pending_keyframes at most) may confirm it, each carrying the correction
 //     forward the same way. A loop is reported for the newest keyframe that verified it.
-// Detection reads the map under its shared lock only. Masked (dynamic) features never became map
+// Merges (detect_merge): the same three steps with the candidates taken from the databases of the
+// atlas's other maps (every keyframe of theirs may be one; no drift check, as there is no path
+// between two maps), once the keyframe's own map has loop.merge_min_keyframes keyframes. The
+// verified similarity then relates the two maps' frames (loop/map_merger.h).
+// Detection reads the maps under their shared locks only. Masked (dynamic) features never became map
 // points or words, so a person seen in two places cannot make two places look alike.
 #include <optional>
 #include <vector>
@@ -33,10 +37,12 @@
 
 namespace sp {
 
-// A verified loop between keyframe `keyframe` and `candidate` of the same map.
+// A verified loop between keyframe `keyframe` and `candidate` of the same map, or a merge between
+// `keyframe` and `candidate` of map `candidate_map`.
 struct LoopMatch {
   Id keyframe = kNoId;
   Id candidate = kNoId;
+  std::size_t candidate_map = 0;  // merges: the other map (loops: unused)
   std::size_t candidate_frame = 0;
   SE3 T_kc = SE3::Identity();  // keyframe camera from candidate camera (the verified similarity, rigid)
   std::vector<Id> matched;     // per keypoint of `keyframe`: the candidate-side map point it matched
@@ -48,11 +54,17 @@ struct LoopMatch {
 };
 
 struct LoopDetection {
-  std::size_t candidates = 0;   // database candidates for the keyframe
-  std::size_t verified = 0;     // candidates that passed the geometric verification
-  std::size_t implausible = 0;  // ... whose correction exceeded the drift allowance
-  bool pending = false;         // a verified candidate waits for confirmation
-  std::optional<LoopMatch> loop;
+  std::size_t candidates = 0;     // database candidates for the keyframe
+  std::size_t verified = 0;       // candidates that passed the geometric verification
+  std::size_t implausible = 0;    // ... whose correction exceeded the drift allowance
+  bool pending = false;           // a verified candidate waits for confirmation
+  std::optional<LoopMatch> loop;  // detect: a loop; detect_merge: a merge
+};
+
+// Another map of the atlas, for merge detection.
+struct OtherMap {
+  std::size_t index = 0;
+  const Map* map = nullptr;
 };
 
 class LoopDetector {
@@ -61,6 +73,9 @@ class LoopDetector {
 
   // Under the map's shared lock. `keyframe` is the newest keyframe of `map`.
   LoopDetection detect(Id keyframe, const Map& map);
+  // Under the shared locks of `map` and of every map in `others`: whether `keyframe` of `map` sees
+  // a place of another map (LoopMatch::candidate_map).
+  LoopDetection detect_merge(Id keyframe, const Map& map, const std::vector<OtherMap>& others);
   // A loop was closed at `keyframe`: no detection for the next loop.keyframes_after_loop keyframes.
   void closed_at(Id keyframe);
 
@@ -69,20 +84,36 @@ class LoopDetector {
     LoopMatch match;
     int tried = 0;
   };
-  std::optional<LoopMatch> verify(const KeyFrame& k, const Map& map, const KeyFrame& candidate, double score) const;
+  // The keyframe's own map and the map its candidates are in (the same one for loops).
+  struct Sides {
+    const Map& own;
+    const Map& target;
+  };
+  std::optional<LoopMatch> verify(const KeyFrame& k, const Sides& sides, const KeyFrame& candidate, double score) const;
   bool plausible(const KeyFrame& k, const Map& map, const LoopMatch& match) const;
-  // Refines T_kw' of `k` from the candidate window's points; returns the pose inliers.
-  std::size_t guided_search(const KeyFrame& k, const Map& map, const std::vector<Id>& window, SE3& T_kw,
+  // Refines T_kw' of `k` (in the target's frame) from the points of the target's window; returns
+  // the pose inliers.
+  std::size_t guided_search(const KeyFrame& k, const Map& target, const std::vector<Id>& window, SE3& T_kw,
                             std::vector<Id>& matched) const;
   std::vector<Id> window_of(const Map& map, Id candidate) const;
-  std::size_t confirm_with_neighbours(const KeyFrame& k, const Map& map, const LoopMatch& match) const;
-  std::optional<LoopMatch> carry_forward(const KeyFrame& k, const Map& map, const LoopMatch& pending) const;
+  std::size_t confirm_with_neighbours(const KeyFrame& k, const Sides& sides, const LoopMatch& match) const;
+  std::optional<LoopMatch> carry_forward(const KeyFrame& k, const Sides& sides, const LoopMatch& pending) const;
+  // A pending candidate and the next keyframe: confirmed (returned when `k` is the keyframe that
+  // confirmed it), still pending, or dropped.
+  std::optional<LoopMatch> advance(std::optional<Pending>& pending, const KeyFrame& k, const Sides& sides,
+                                   LoopDetection& detection) const;
+  // Verifies candidates in turn: the first confirmed one is returned, the first verified but not
+  // yet confirmed one becomes `pending`. `check_drift`: loops (the drift allowance applies).
+  std::optional<LoopMatch> try_candidates(const KeyFrame& k, const Sides& sides,
+                                          const std::vector<PlaceCandidate>& candidates, bool check_drift,
+                                          std::optional<Pending>& pending, LoopDetection& detection) const;
 
   LoopOptions options_;
   PlaceOptions place_;
   const PoseSearch& search_;
-  std::optional<Pending> pending_;
-  Id quiet_until_ = kNoId;  // no detection for keyframes up to this id (after a loop)
+  std::optional<Pending> pending_;        // loops
+  std::optional<Pending> pending_merge_;  // merges (its match's candidate_map)
+  Id quiet_until_ = kNoId;                // no detection for keyframes up to this id (after a loop)
 };
 
 }  // namespace sp

@@ -37,6 +37,11 @@ struct LoopOptions {
   int essential_graph_iterations = 20;
   bool global_ba = true;  // global bundle adjustment after a correction (its own thread)
   int global_ba_iterations = 10;
+  // Map merging (loop/map_merger.h): a keyframe that sees a place of another map of the atlas joins
+  // the two maps. With merging on, tracking in a map started after a loss no longer tries the
+  // other maps every frame (place.other_maps_every): a return there would leave the new map apart.
+  bool merge = true;
+  int merge_min_keyframes = 6;  // keyframes a map needs before it looks for other maps
 
   template <class V>
   void visit(V& v) {
@@ -61,6 +66,8 @@ struct LoopOptions {
     v("essential_graph_iterations", essential_graph_iterations, Spec("essential-graph iterations").range(1, 1000));
     v("global_ba", global_ba, Spec("global bundle adjustment after a loop correction"));
     v("global_ba_iterations", global_ba_iterations, Spec("global BA iterations").range(1, 1000));
+    v("merge", merge, Spec("merge maps that see the same place (needs loop.enabled)"));
+    v("merge_min_keyframes", merge_min_keyframes, Spec("keyframes a map needs before merging").range(2, 100000));
   }
   void check(Issues& issues, const std::string& prefix) const;
 };

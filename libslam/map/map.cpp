@@ -329,3 +329,162 @@ std::vector<Id> Map::best_covisible(Id id, std::size_t count) const {
 }
 
 }  // namespace sp
+
+namespace sp {
+
+namespace {
+
+Id remapped(const std::map<Id, Id>& remap, Id id) {
+  const auto it = remap.find(id);
+  return it == remap.end() ? kNoId : it->second;
+}
+
+void move_point(MapPoint& p, const SE3& T_new_old) {
+  p.position = T_new_old * p.position;
+  p.normal = (T_new_old.linear() * p.normal).normalized();
+}
+
+}  // namespace
+
+MapRemap Map::absorb(Map& other, const SE3& T_this_other) {
+  MapRemap remap;
+  for (const auto& [id, k] : other.keyframes_) remap.keyframes.emplace(id, next_keyframe_++);
+  for (const auto& [id, p] : other.points_) remap.points.emplace(id, next_point_++);
+  const SE3 T_other_this = T_this_other.inverse();
+  for (auto& [old_id, k] : other.keyframes_) {
+    KeyFrame moved = std::move(k);
+    moved.id = remap.keyframes.at(old_id);
+    moved.T_cw = moved.T_cw * T_other_this;
+    for (Id& point : moved.points) point = remapped(remap.points, point);
+    std::map<Id, int> covisible;
+    for (const auto& [neighbour, weight] : moved.covisible) {
+      if (const Id n = remapped(remap.keyframes, neighbour); n != kNoId) covisible.emplace(n, weight);
+    }
+    moved.covisible = std::move(covisible);
+    moved.parent = remapped(remap.keyframes, moved.parent);
+    std::set<Id> loop_edges;
+    for (Id edge : moved.loop_edges) {
+      if (const Id n = remapped(remap.keyframes, edge); n != kNoId) loop_edges.insert(n);
+    }
+    moved.loop_edges = std::move(loop_edges);
+    if (!moved.bow.empty()) places_.add(moved.id, moved.bow);
+    awaiting_ += moved.awaiting_mask ? 1 : 0;
+    keyframes_.emplace(moved.id, std::move(moved));
+  }
+  for (auto& [old_id, p] : other.points_) {
+    MapPoint moved = std::move(p);
+    moved.id = remap.points.at(old_id);
+    move_point(moved, T_this_other);
+    std::map<Id, int> observations;
+    for (const auto& [keyframe_id, keypoint] : moved.observations) {
+      if (const Id n = remapped(remap.keyframes, keyframe_id); n != kNoId) observations.emplace(n, keypoint);
+    }
+    moved.observations = std::move(observations);
+    std::vector<std::pair<Id, int>> views;
+    for (const auto& [keyframe_id, keypoint] : moved.descriptor_views) {
+      if (const Id n = remapped(remap.keyframes, keyframe_id); n != kNoId) views.emplace_back(n, keypoint);
+    }
+    moved.descriptor_views = std::move(views);
+    moved.first_keyframe = remapped(remap.keyframes, moved.first_keyframe);
+    points_.emplace(moved.id, std::move(moved));
+  }
+  other.keyframes_.clear();
+  other.points_.clear();
+  other.places_ = KeyframeDatabase{};
+  other.awaiting_ = 0;
+  other.note_correction();
+  return remap;
+}
+
+void Map::transform(const SE3& T_new_old) {
+  const SE3 T_old_new = T_new_old.inverse();
+  for (auto& [id, k] : keyframes_) k.T_cw = k.T_cw * T_old_new;
+  for (auto& [id, p] : points_) move_point(p, T_new_old);
+}
+
+Id Map::tree_root(Id keyframe_id) const {
+  const KeyFrame* k = keyframe(keyframe_id);
+  if (!k) return kNoId;
+  std::set<Id> visited{keyframe_id};
+  while (k->parent != kNoId && visited.insert(k->parent).second) {
+    const KeyFrame* parent = keyframe(k->parent);
+    if (!parent) break;
+    k = parent;
+  }
+  return k->id;
+}
+
+void Map::graft_tree(Id keyframe_id, Id parent_id) {
+  if (!keyframe(keyframe_id) || !keyframe(parent_id) || tree_root(keyframe_id) == tree_root(parent_id)) return;
+  Id previous = parent_id;
+  Id current = keyframe_id;
+  while (current != kNoId) {
+    KeyFrame* k = keyframe(current);
+    if (!k) break;
+    const Id next = k->parent;
+    k->parent = previous;
+    previous = current;
+    current = next;
+  }
+}
+
+bool Atlas::set_active(std::size_t index) {
+  std::lock_guard lock(mutex_);
+  if (index >= maps_.size() || states_[index] != MapState::Live) return false;
+  active_ = index;
+  return true;
+}
+
+std::size_t Atlas::live_maps() const {
+  std::lock_guard lock(mutex_);
+  return static_cast<std::size_t>(std::count(states_.begin(), states_.end(), MapState::Live));
+}
+
+void Atlas::replace_maps(std::deque<Map>&& maps, std::size_t active) {
+  std::lock_guard lock(mutex_);
+  maps_.swap(maps);
+  states_.assign(maps_.size(), MapState::Live);
+  merges_.clear();
+  active_ = active;
+}
+
+Map& Atlas::start_new_map() {
+  std::lock_guard lock(mutex_);
+  active_ = maps_.size();
+  add_map();
+  return maps_.back();
+}
+
+bool Atlas::begin_merge(std::size_t from, std::size_t into) {
+  std::lock_guard lock(mutex_);
+  if (from == into || from >= maps_.size() || into >= maps_.size() || from == active_) return false;
+  if (states_[from] != MapState::Live || states_[into] != MapState::Live) return false;
+  states_[from] = MapState::Merging;
+  return true;
+}
+
+void Atlas::finish_merge(MapMerge merge) {
+  std::lock_guard lock(mutex_);
+  states_.at(merge.from) = MapState::Merged;
+  merges_.push_back(std::move(merge));
+}
+
+std::optional<std::size_t> Atlas::merged_into(std::size_t map) const {
+  std::lock_guard lock(mutex_);
+  for (const MapMerge& merge : merges_) {
+    if (merge.from == map) return merge.into;
+  }
+  return std::nullopt;
+}
+
+std::pair<std::size_t, Id> Atlas::resolve(std::size_t map, Id id) const {
+  std::lock_guard lock(mutex_);
+  for (const MapMerge& merge : merges_) {  // in order: a map merged later into a third follows on
+    if (merge.from != map) continue;
+    map = merge.into;
+    id = remapped(merge.keyframes, id);
+  }
+  return {map, id};
+}
+
+}  // namespace sp

@@ -15,6 +15,7 @@
 #include <map>
 #include <mutex>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <set>
 #include <shared_mutex>
 #include <vector>
@@ -75,6 +76,12 @@ struct KeyFrame {
   bool is_dynamic(std::size_t keypoint) const { return keypoint < dynamic.size() && dynamic[keypoint] != 0; }
 };
 
+// The ids a map gave the keyframes and points it took over from another (Map::absorb): old -> new.
+struct MapRemap {
+  std::map<Id, Id> keyframes;
+  std::map<Id, Id> points;
+};
+
 class Map {
  public:
   static constexpr int kCovisibilityEdge = 15;  // shared points for a covisibility edge
@@ -111,6 +118,19 @@ class Map {
   void update_connections(Id keyframe);
   // Merges `from` into `into` (same physical point seen twice).
   void replace_point(Id from, Id into);
+  // Map merging (loop/map_merger.h): every keyframe and point of `other` moves into this map under
+  // new ids (given in `other`'s id order, after this map's), carried into this map's frame by
+  // T_this_other (x_this = T_this_other x_other); every cross-reference follows. `other` is left
+  // empty, with a correction noted (work copied from it before is dropped, as after a loop).
+  MapRemap absorb(Map& other, const SE3& T_this_other);
+  // Moves the whole map rigidly into another frame: x' = T_new_old x, T_cw' = T_cw T_new_old^-1.
+  void transform(const SE3& T_new_old);
+  // Joins the spanning tree that holds `keyframe` to the one that holds `parent`: the path from
+  // `keyframe` up to its root is reversed, so `keyframe` becomes that tree's root, and `parent`
+  // becomes its parent. Nothing changes when both are in the same tree already (no cycles).
+  void graft_tree(Id keyframe, Id parent);
+  // The root of the spanning tree that holds `keyframe` (kNoId for an unknown keyframe).
+  Id tree_root(Id keyframe) const;
   // Distances and normal from the observations, and the descriptor when the views changed since
   // it was chosen.
   void update_point_statistics(Id point, const std::vector<double>& scales);
@@ -157,15 +177,25 @@ class Map {
   mutable std::shared_mutex mutex_;
 };
 
+// Two maps of the atlas joined by a merge (loop/map_merger.h): every keyframe of `from` moved into
+// `into` under the ids in `keyframes` (old -> new); `from` stays in the atlas, empty, so map indices
+// never change.
+struct MapMerge {
+  std::size_t from = 0;
+  std::size_t into = 0;
+  std::size_t frame = 0;  // the frame of the keyframe that found the merge
+  std::map<Id, Id> keyframes;
+};
+
 // Several maps, one active: when tracking is lost for good and cannot relocalise, a new map starts,
 // so a run never dies on tracking loss; relocalising into an older map makes it the active one
-// again (merging maps arrives with loop closing).
-// The list of maps is guarded by the atlas's own mutex (tracking may start a map while local
-// mapping works on an older one); a Map's contents by the map's mutex. References to maps stay
-// valid: a deque never moves its elements.
+// again, and loop closing merges two maps that see the same place (MapMerge).
+// The list of maps and their merge states are guarded by the atlas's own mutex (tracking may start
+// a map while local mapping works on an older one); a Map's contents by the map's mutex.
+// References to maps stay valid: a deque never moves its elements.
 class Atlas {
  public:
-  Atlas() { maps_.emplace_back(); }
+  Atlas() { add_map(); }
   Map& active() {
     std::lock_guard lock(mutex_);
     return maps_[active_];
@@ -174,11 +204,9 @@ class Atlas {
     std::lock_guard lock(mutex_);
     return active_;
   }
-  // Tracking relocalised into an older map: it becomes the active one again.
-  void set_active(std::size_t index) {
-    std::lock_guard lock(mutex_);
-    active_ = index < maps_.size() ? index : active_;
-  }
+  // Tracking relocalised into another map: it becomes the active one. False (nothing changes) for
+  // a map that is being merged into another or has been.
+  bool set_active(std::size_t index);
   Map& map(std::size_t index) {
     std::lock_guard lock(mutex_);
     return maps_.at(index);
@@ -187,22 +215,35 @@ class Atlas {
     std::lock_guard lock(mutex_);
     return maps_.size();
   }
+  // Maps not merged into another.
+  std::size_t live_maps() const;
   // Map files: the loaded maps replace these (only before tracking starts).
-  void replace_maps(std::deque<Map>&& maps, std::size_t active) {
-    std::lock_guard lock(mutex_);
-    maps_.swap(maps);
-    active_ = active;
-  }
-  Map& start_new_map() {
-    std::lock_guard lock(mutex_);
-    active_ = maps_.size();
-    return maps_.emplace_back();
-  }
+  void replace_maps(std::deque<Map>&& maps, std::size_t active);
+  Map& start_new_map();
+  // Merging (the loop-closing stage only): begin_merge reserves `from` (false, and nothing
+  // changes, when it is the active map, or either map is merged or being merged); from then on
+  // tracking cannot make it active. finish_merge records the merge and marks `from` merged.
+  bool begin_merge(std::size_t from, std::size_t into);
+  void finish_merge(MapMerge merge);
+  // The map `map` was merged into, if it was.
+  std::optional<std::size_t> merged_into(std::size_t map) const;
+  // Where keyframe `id` of map `map` is now: followed through the merges since (the same pair
+  // when there were none; kNoId when the merge did not carry the keyframe over).
+  std::pair<std::size_t, Id> resolve(std::size_t map, Id id) const;
   // Only when no other thread runs (outputs, tests).
   const std::deque<Map>& maps() const { return maps_; }
+  const std::vector<MapMerge>& merges() const { return merges_; }
 
  private:
+  enum class MapState { Live, Merging, Merged };
+  void add_map() {
+    maps_.emplace_back();
+    states_.push_back(MapState::Live);
+  }
+
   std::deque<Map> maps_;
+  std::vector<MapState> states_;  // per map
+  std::vector<MapMerge> merges_;  // in the order they happened
   std::size_t active_ = 0;
   mutable std::mutex mutex_;
 };

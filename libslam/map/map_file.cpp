@@ -294,10 +294,18 @@ void save_atlas(const Atlas& atlas, const MapContext& context, const std::filesy
   w.put(kMapFormatVersion);
   w.put<std::uint32_t>(0);  // reserved
   put_context(w, context);
-  const std::deque<Map>& maps = atlas.maps();
+  // Maps merged into another are empty shells that keep the run's map indices: not saved.
+  std::vector<const Map*> maps;
+  std::size_t active = 0;
+  for (std::size_t m = 0; m < atlas.maps().size(); ++m) {
+    if (atlas.merged_into(m)) continue;
+    if (m == atlas.active_index()) active = maps.size();
+    maps.push_back(&atlas.maps()[m]);
+  }
   w.put_size(maps.size());
-  w.put_size(atlas.active_index());
-  for (const Map& map : maps) {
+  w.put_size(active);
+  for (const Map* saved : maps) {
+    const Map& map = *saved;
     w.put<std::int64_t>(map.next_ids().first);
     w.put<std::int64_t>(map.next_ids().second);
     w.put_size(map.keyframes().size());

@@ -55,4 +55,35 @@ BaProblem collect_ba_problem(const Map& map, std::vector<Id> local, const std::v
   return problem;
 }
 
+std::size_t apply_ba_result(const BaProblem& problem, const BaResult& result, Map& map,
+                            const std::vector<double>& scales) {
+  for (std::size_t i = 0; i < problem.local_ids.size(); ++i) {
+    if (KeyFrame* k = map.keyframe(problem.local_ids[i]); k && !problem.poses[i].fixed) k->T_cw = result.poses[i];
+  }
+  std::size_t outliers = 0;
+  for (std::size_t o = 0; o < problem.observations.size(); ++o) {
+    if (!result.outlier[o]) continue;
+    const auto [point_id, kf] = problem.observation_keys[o];
+    MapPoint* p = map.point(point_id);
+    KeyFrame* k = map.keyframe(kf);
+    if (!p || !k) continue;
+    const auto it = p->observations.find(kf);
+    if (it == p->observations.end()) continue;
+    k->points[static_cast<std::size_t>(it->second)] = kNoId;
+    p->observations.erase(it);
+    ++outliers;
+  }
+  for (std::size_t n = 0; n < problem.point_ids.size(); ++n) {
+    MapPoint* p = map.point(problem.point_ids[n]);
+    if (!p) continue;
+    if (p->observations.empty()) {
+      map.erase_point(problem.point_ids[n]);
+      continue;
+    }
+    p->position = result.points[n];
+    map.update_point_statistics(problem.point_ids[n], scales);
+  }
+  return outliers;
+}
+
 }  // namespace sp

@@ -24,4 +24,10 @@ struct BaProblem {
 // points, held fixed. `scales`: the pyramid's per-level scales (measurement sigmas).
 BaProblem collect_ba_problem(const Map& map, std::vector<Id> local, const std::vector<double>& scales);
 
+// Under the map's exclusive lock: the solved poses of the optimised keyframes and the solved points
+// (their statistics updated), the outlier observations removed and points left without any
+// erased (local BA; the welding BA of a map merge). Returns the outliers removed.
+std::size_t apply_ba_result(const BaProblem& problem, const BaResult& result, Map& map,
+                            const std::vector<double>& scales);
+
 }  // namespace sp

@@ -240,43 +240,6 @@ std::size_t LocalMapper::fuse_into(Id target, const std::vector<Id>& points, Map
   return fused;
 }
 
-namespace {
-
-// Under the map's exclusive lock: the optimised poses and points, the outlier observations removed
-// (and points left without any erased). Returns the outliers removed.
-std::size_t write_back_local_ba(const BaProblem& problem, const BaResult& result, Map& map,
-                                const std::vector<double>& scales) {
-  for (std::size_t i = 0; i < problem.local_ids.size(); ++i) {
-    if (KeyFrame* k = map.keyframe(problem.local_ids[i]); k && !problem.poses[i].fixed) k->T_cw = result.poses[i];
-  }
-  std::size_t outliers = 0;
-  for (std::size_t o = 0; o < problem.observations.size(); ++o) {
-    if (!result.outlier[o]) continue;
-    const auto [point_id, kf] = problem.observation_keys[o];
-    MapPoint* p = map.point(point_id);
-    KeyFrame* k = map.keyframe(kf);
-    if (!p || !k) continue;
-    const auto it = p->observations.find(kf);
-    if (it == p->observations.end()) continue;
-    k->points[static_cast<std::size_t>(it->second)] = kNoId;
-    p->observations.erase(it);
-    ++outliers;
-  }
-  for (std::size_t n = 0; n < problem.point_ids.size(); ++n) {
-    MapPoint* p = map.point(problem.point_ids[n]);
-    if (!p) continue;
-    if (p->observations.empty()) {
-      map.erase_point(problem.point_ids[n]);
-      continue;
-    }
-    p->position = result.points[n];
-    map.update_point_statistics(problem.point_ids[n], scales);
-  }
-  return outliers;
-}
-
-}  // namespace
-
 std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>* stop, MappingStats& stats) {
   BaProblem problem;
   std::uint64_t corrections = 0;
@@ -294,7 +257,7 @@ std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>
   const ExclusiveLock lock(map.mutex(), stats.exclusive);
   // A loop correction or global BA moved the map meanwhile: this result belongs to the old frame.
   if (map.corrections() != corrections) return 0;
-  return write_back_local_ba(problem, result, map, scales_);
+  return apply_ba_result(problem, result, map, scales_);
 }
 
 std::size_t LocalMapper::cull_keyframes(Id keyframe, Map& map, MappingStats& stats) {

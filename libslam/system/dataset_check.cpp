@@ -178,7 +178,8 @@ std::string describe_loop(const LoopOptions& loop, const PlaceOptions& place) {
   std::ostringstream out;
   out << "loop closing: on, global BA "
       << (loop.global_ba ? "on (" + std::to_string(loop.global_ba_iterations) + " iterations)" : std::string("off"))
-      << ", corrections up to " << loop.drift_floor_m << " m + " << loop.max_drift_ratio << " m per m travelled\n";
+      << ", corrections up to " << loop.drift_floor_m << " m + " << loop.max_drift_ratio << " m per m travelled"
+      << (loop.merge ? ", map merging on" : ", map merging off (loop.merge: false)") << "\n";
   return out.str();
 }
 

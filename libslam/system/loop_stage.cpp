@@ -55,6 +55,7 @@ LoopStage::LoopStage(const SlamConfig& config, const RunGeometry& geometry, cons
       place_(config.place),
       search_(geometry.model, geometry.camera, scales),
       closer_(config.loop, geometry.camera, scales),
+      merger_(config.loop, geometry.model, geometry.camera, scales),
       global_ba_(config.loop, geometry.model, scales),
       atlas_(atlas),
       enabled_(enabled && config.loop.enabled),
@@ -72,7 +73,7 @@ LoopDetector& LoopStage::detector(std::size_t map) {
 }
 
 void LoopStage::process(const KeyframeJob& job) {
-  if (!enabled_) return;
+  if (!enabled_ || atlas_.merged_into(job.map)) return;  // a merged map's keyframes moved with it
   Map& map = atlas_.map(job.map);
   const Stopwatch detect_time;
   LoopDetection detection;
@@ -80,29 +81,96 @@ void LoopStage::process(const KeyframeJob& job) {
     std::shared_lock lock(map.mutex());
     detection = detector(job.map).detect(job.keyframe, map);
   }
-  if (!detection.loop) return;
+  if (detection.loop) {
+    close_loop(job, *detection.loop, detect_time.milliseconds());
+  } else if (merging() && !detection.pending) {
+    try_merge(job);
+  }
+}
+
+std::size_t LoopStage::add_record(const LoopRecord& record) {
+  std::lock_guard lock(records_mutex_);
+  records_.push_back(record);
+  return records_.size() - 1;
+}
+
+void LoopStage::close_loop(const KeyframeJob& job, const LoopMatch& match, double detect_ms) {
+  Map& map = atlas_.map(job.map);
   LoopRecord record;
   record.frame = job.frame;
   record.map = job.map;
-  record_match(*detection.loop, record);
-  record.detect_ms = detect_time.milliseconds();
+  record_match(match, record);
+  record.detect_ms = detect_ms;
   stop_global_ba();  // a newer loop supersedes a running global BA
   const Stopwatch correct_time;
   {
     std::unique_lock lock(map.mutex());
-    record_correction(closer_.correct(*detection.loop, map), record);
+    record_correction(closer_.correct(match, map), record);
   }
   record.correct_ms = correct_time.milliseconds();
   detector(job.map).closed_at(job.keyframe);
   spdlog::info("loop closed: keyframe {} (frame {}) with keyframe {}, {} inliers, corrected by {:.3f} m / {:.2f} deg",
                record.keyframe, record.frame, record.candidate, record.inliers, record.translation_m,
                record.rotation_deg);
-  std::size_t index = 0;
-  {
-    std::lock_guard lock(records_mutex_);
-    index = records_.size();
-    records_.push_back(record);
+  const std::size_t index = add_record(record);
+  if (options_.global_ba) start_global_ba(job.map, index);
+}
+
+void LoopStage::try_merge(const KeyframeJob& job) {
+  const Stopwatch detect_time;
+  std::vector<std::size_t> maps;  // the keyframe's and every other live map with keyframes, by index
+  for (std::size_t m = 0; m < atlas_.size(); ++m) {
+    if (m == job.map || !atlas_.merged_into(m)) maps.push_back(m);
   }
+  std::vector<std::shared_lock<std::shared_mutex>> locks;
+  std::vector<OtherMap> others;
+  for (std::size_t m : maps) {
+    Map& map = atlas_.map(m);
+    locks.emplace_back(map.mutex());
+    if (m != job.map && !map.keyframes().empty()) others.push_back({m, &map});
+  }
+  if (others.empty()) return;
+  const LoopDetection detection = detector(job.map).detect_merge(job.keyframe, atlas_.map(job.map), others);
+  locks.clear();
+  spdlog::debug("merge detection for keyframe {} of map {} (frame {}): {} candidates, {} verified{}", job.keyframe,
+                job.map, job.frame, detection.candidates, detection.verified, detection.pending ? ", pending" : "");
+  if (detection.loop) merge(job, *detection.loop, detect_time.milliseconds());
+}
+
+void LoopStage::merge(const KeyframeJob& job, const LoopMatch& match, double detect_ms) {
+  const std::size_t from = match.candidate_map;
+  if (!atlas_.begin_merge(from, job.map)) {
+    spdlog::debug("merge of map {} into map {} skipped: tracking is in map {}", from, job.map, atlas_.active_index());
+    return;
+  }
+  LoopRecord record;
+  record.frame = job.frame;
+  record.map = job.map;
+  record_match(match, record);
+  record.detect_ms = detect_ms;
+  stop_global_ba();
+  const Stopwatch merge_time;
+  Map& into = atlas_.map(job.map);
+  Map& other = atlas_.map(from);
+  MergeReport report;
+  {
+    std::unique_lock first(from < job.map ? other.mutex() : into.mutex());
+    std::unique_lock second(from < job.map ? into.mutex() : other.mutex());
+    report = merger_.merge(match, into, other, from < job.map);
+  }
+  record.correct_ms = merge_time.milliseconds();
+  record_correction(report.weld, record);
+  record.merge = MergeDetails{from,
+                              report.keyframes_moved,
+                              report.points_moved,
+                              report.moved_into_other,
+                              report.welding_keyframes,
+                              report.ba_outliers};
+  atlas_.finish_merge({from, job.map, job.frame, report.remap.keyframes});
+  detector(job.map).closed_at(job.keyframe);
+  spdlog::info("maps merged: map {} ({} keyframes) into map {} at keyframe {} (frame {}), {} inliers", from,
+               report.keyframes_moved, job.map, record.keyframe, record.frame, record.inliers);
+  const std::size_t index = add_record(record);
   if (options_.global_ba) start_global_ba(job.map, index);
 }
 

@@ -1,8 +1,12 @@
 #pragma once
 // Stage 4 of the pipeline: loop closing of each keyframe after local mapping (loop/). One
-// LoopDetector per map of the atlas (its pending candidate belongs to that map). A verified loop
+// LoopDetector per map of the atlas (its pending candidates belong to that map). A verified loop
 // is corrected at once, under the map's exclusive lock (local mapping and tracking wait for that
-// short step only); global bundle adjustment then runs
+// short step only). Without a loop, a keyframe that sees a place of another live map merges the
+// two (loop.merge; loop/map_merger.h): the other map moves into the keyframe's, under both maps'
+// exclusive locks (lower index first) and only if the other map is not the active one (the atlas
+// then keeps tracking out of it). Keyframes of a map merged away are not looked at any more.
+// After either, global bundle adjustment runs
 //   concurrent (threaded runs): in its own thread, while tracking and local mapping go on; a newer
 //              loop aborts it and waits for it to stop before correcting;
 //   inline (--sequential): right after the correction, on the caller's thread, so a sequential run
@@ -20,6 +24,7 @@
 #include "loop/global_ba.h"
 #include "loop/loop_closer.h"
 #include "loop/loop_detector.h"
+#include "loop/map_merger.h"
 #include "system/run_geometry.h"
 #include "system/tracking_stage.h"
 
@@ -38,11 +43,17 @@ class LoopStage {
   void process(const KeyframeJob& job);
   // Waits for a running global BA (its result is applied); rethrows its error.
   void finish();
-  // Only after finish(): one record per loop closed.
+  // Only after finish(): one record per loop closed or maps merged (LoopRecord::merge), in order.
   const std::vector<LoopRecord>& records() const { return records_; }
+  // Maps are merged (loop closing on, loop.merge).
+  bool merging() const { return enabled_ && options_.merge; }
 
  private:
   LoopDetector& detector(std::size_t map);
+  void close_loop(const KeyframeJob& job, const LoopMatch& match, double detect_ms);
+  void try_merge(const KeyframeJob& job);
+  void merge(const KeyframeJob& job, const LoopMatch& match, double detect_ms);
+  std::size_t add_record(const LoopRecord& record);
   void stop_global_ba();
   void start_global_ba(std::size_t map, std::size_t record);
   void run_global_ba(std::size_t map, std::size_t record);
@@ -51,6 +62,7 @@ class LoopStage {
   PlaceOptions place_;
   PoseSearch search_;
   LoopCloser closer_;
+  MapMerger merger_;
   GlobalBundleAdjuster global_ba_;
   Atlas& atlas_;
   bool enabled_;

@@ -16,6 +16,7 @@ LocalMapper& MappingStage::mapper(std::size_t map) {
 }
 
 void MappingStage::process(const KeyframeJob& job, const std::atomic<bool>* newer_waiting, std::size_t queue) {
+  if (atlas_.merged_into(job.map)) return;  // merged away while queued: the keyframe moved, mapped as it was
   const Stopwatch time;
   const MappingStats stats = mapper(job.map).process(job.keyframe, atlas_.map(job.map), newer_waiting);
   KeyframeRecord record;

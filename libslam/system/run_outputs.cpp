@@ -8,15 +8,25 @@ namespace {
 
 constexpr int kMaxParentHops = 100000;  // a chain of culled keyframes longer than this is broken
 
-// Final world pose of a keyframe, following culled keyframes through their parents.
-std::optional<SE3> keyframe_pose(const Map& map, const std::map<Id, std::pair<Id, SE3>>& retired, Id id) {
+// Where keyframe `id` of map `map` is at the end and its final pose T_cw, followed through culled
+// keyframes (to the keyframe each was anchored on) and merges (into the map that took it), in
+// whatever order they came.
+std::optional<std::pair<std::size_t, SE3>> keyframe_pose(const Atlas& atlas, const RetiredKeyframes& retired,
+                                                         std::size_t map, Id id) {
   SE3 chain = SE3::Identity();
   for (int hops = 0; hops < kMaxParentHops; ++hops) {
-    if (const KeyFrame* k = map.keyframe(id)) return chain * k->T_cw;
-    const auto it = retired.find(id);
-    if (it == retired.end()) return std::nullopt;
-    chain = chain * it->second.second;
-    id = it->second.first;
+    if (const KeyFrame* k = atlas.maps()[map].keyframe(id)) return std::pair{map, chain * k->T_cw};
+    if (map < retired.size()) {
+      if (const auto it = retired[map].find(id); it != retired[map].end()) {
+        chain = chain * it->second.second;
+        id = it->second.first;
+        continue;
+      }
+    }
+    const auto [into, moved] = atlas.resolve(map, id);
+    if (into == map || moved == kNoId) return std::nullopt;
+    map = into;
+    id = moved;
   }
   return std::nullopt;
 }
@@ -29,17 +39,19 @@ std::size_t main_map(const Atlas& atlas) {
   return main;
 }
 
+// One trajectory per map that was not merged away (frames tracked in a map merged into another are
+// in that one's).
 void write_trajectories(const std::filesystem::path& out, const Atlas& atlas, std::size_t main,
                         const std::vector<FramePlacement>& placements, const RetiredKeyframes& retired) {
+  std::vector<std::vector<StampedPose>> poses(atlas.size());
+  for (const FramePlacement& p : placements) {
+    if (const auto found = keyframe_pose(atlas, retired, p.map, p.reference))
+      poses[found->first].push_back({p.stamp, (p.T_cr * found->second).inverse()});
+  }
   for (std::size_t m = 0; m < atlas.size(); ++m) {
-    std::vector<StampedPose> poses;
-    for (const FramePlacement& p : placements) {
-      if (p.map != m) continue;
-      const auto T_rw = keyframe_pose(atlas.maps()[m], retired[m], p.reference);
-      if (T_rw) poses.push_back({p.stamp, (p.T_cr * *T_rw).inverse()});
-    }
+    if (atlas.merged_into(m)) continue;
     const std::string suffix = m == main ? "" : "_map" + std::to_string(m);
-    write_tum_trajectory(out / ("CameraTrajectory" + suffix + ".txt"), poses);
+    write_tum_trajectory(out / ("CameraTrajectory" + suffix + ".txt"), poses[m]);
     std::vector<StampedPose> keyframes;
     for (const auto& [id, k] : atlas.maps()[m].keyframes()) keyframes.push_back({k.stamp, k.T_cw.inverse()});
     write_tum_trajectory(out / ("KeyFrameTrajectory" + suffix + ".txt"), keyframes);

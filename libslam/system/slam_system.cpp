@@ -103,6 +103,7 @@ class SlamPipeline {
         loop_(config, geometry_, extractor_.scales(), atlas_, vocabulary_.has_value() && !options.localize,
               !options.sequential, &cpu_) {
     if (config.loop.enabled && !vocabulary_) spdlog::warn("loop.enabled needs place.vocabulary: no loop closing");
+    tracking_.try_other_maps_while_tracking(!loop_.merging());
     if (options.localize && options.load_map.empty())
       throw Error("--localize needs --load-map (the map to localise in)");
     if (!options.load_map.empty()) {
@@ -213,7 +214,7 @@ RunSummary SlamPipeline::summarise() const {
   summary.tracked = tracking_.tracked();
   summary.losses = tracking_.losses();
   summary.skipped_frames = reader_.skipped().size();
-  summary.maps = atlas_.size();
+  summary.maps = atlas_.live_maps();
   for (const Map& map : atlas_.maps()) {
     summary.keyframes += map.keyframes().size();
     summary.points += map.points().size();
@@ -245,8 +246,14 @@ RunRecord SlamPipeline::record(const RunSummary& summary) const {
   record.config_text = options_.config_text;
   record.complete = summary.complete;
   record.reason = summary.reason;
-  record.summary = {summary.frames, summary.tracked,        summary.keyframes, summary.points, summary.maps, 0,
-                    summary.losses, summary.skipped_frames, summary.seconds};
+  record.summary.frames = summary.frames;
+  record.summary.tracked = summary.tracked;
+  record.summary.keyframes = summary.keyframes;
+  record.summary.points = summary.points;
+  record.summary.maps = summary.maps;
+  record.summary.losses = summary.losses;
+  record.summary.skipped_frames = summary.skipped_frames;
+  record.summary.seconds = summary.seconds;
   record.skipped = reader_.skipped();
   record.frames = records_;
   for (const MapLink& link : tracking_.links()) record.links.push_back({link.from, link.to, link.frame});
@@ -256,8 +263,9 @@ RunRecord SlamPipeline::record(const RunSummary& summary) const {
     record.summary.relocalisations += frame.relocalisation && frame.relocalisation->success ? 1 : 0;
   }
   record.keyframes = mapping_.records();
-  record.loops = loop_.records();
+  for (const LoopRecord& loop : loop_.records()) (loop.merge ? record.merges : record.loops).push_back(loop);
   record.summary.loops = record.loops.size();
+  record.summary.merges = record.merges.size();
   record.summary.cpu_seconds = cpu_.entries();
   record.summary.cpu_seconds.emplace_back("process", process_cpu_seconds());
   if (stream_) {

@@ -81,9 +81,10 @@ MotionCheckRecord TrackingStage::finish_check(const PreparedFrame& frame, const 
   record.background_found_long = outcome.background_found_long;
   for (const KeyframeKeypoints& cull : outcome.cull) {
     if (cull.map >= atlas_.size()) continue;
-    Map& map = atlas_.map(cull.map);
+    const auto [map_index, keyframe] = atlas_.resolve(cull.map, cull.keyframe);  // maps merged since
+    Map& map = atlas_.map(map_index);
     std::unique_lock lock(map.mutex());
-    record.culled_points += map.mark_keypoints_dynamic(cull.keyframe, cull.keypoints);
+    record.culled_points += map.mark_keypoints_dynamic(keyframe, cull.keypoints);
   }
   for (const RegionJudgement& region : outcome.regions) {
     record.regions.push_back({region.track, region.label, to_string(region.state), region.used, region.area,
@@ -94,13 +95,16 @@ MotionCheckRecord TrackingStage::finish_check(const PreparedFrame& frame, const 
 }
 
 // A keyframe's own segmentation arrived late: its keypoints on people leave the map (only while
-// its map is still the active one).
+// its map, or the map it was merged into since, is the active one).
 std::size_t TrackingStage::erase_late_dynamic(const PreparedFrame& frame) {
   if (frame.late_mask.empty()) return 0;
   const auto it = keyframe_of_frame_.find(static_cast<std::size_t>(frame.late_frame));
-  if (it == keyframe_of_frame_.end() || it->second.map != atlas_.active_index()) return 0;
-  std::unique_lock lock(atlas_.active().mutex());
-  return atlas_.active().mark_dynamic(it->second.keyframe, frame.late_mask, it->second.background);
+  if (it == keyframe_of_frame_.end()) return 0;
+  const auto [map_index, keyframe] = atlas_.resolve(it->second.map, it->second.keyframe);
+  if (map_index != atlas_.active_index()) return 0;
+  Map& map = atlas_.map(map_index);
+  std::unique_lock lock(map.mutex());
+  return map.mark_dynamic(keyframe, frame.late_mask, it->second.background);
 }
 
 // Keyframes whose own segmentation arrived (erase_late_dynamic) or will not arrive any more (a

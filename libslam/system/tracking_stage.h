@@ -53,6 +53,7 @@ class TrackingStage {
   std::size_t losses() const { return losses_; }
   const std::vector<MapLink>& links() const { return tracker_.links(); }
   void start_in_loaded_maps(bool localize) { tracker_.start_in_loaded_maps(localize); }
+  void try_other_maps_while_tracking(bool on) { tracker_.try_other_maps_while_tracking(on); }
   // Every processed frame's TrackedFrame then carries its FrameView; `with_positions`: also the
   // positions of the points it tracked (looked up under the map's shared lock).
   void keep_views(bool with_positions) {

@@ -438,15 +438,15 @@ bool Tracker::relocalise_into(TrackingFrame& frame, Atlas& atlas, const std::vec
       if (const KeyFrame* k = map.keyframe(found.keyframe)) anchor.T_rw = k->T_cw;
     }
     if (inliers < static_cast<std::size_t>(place_.min_inliers)) continue;
-    attempt.success = true;
-    attempt.inliers = inliers;
     const std::size_t previous = atlas.active_index();
     if (m != previous) {
+      if (!atlas.set_active(m)) continue;  // loop closing is merging that map into another
       links_.push_back({previous, m, frame.index});
       result.returned_from = previous;
-      atlas.set_active(m);
       frames_in_map_ = 0;
     }
+    attempt.success = true;
+    attempt.inliers = inliers;
     result.inliers = inliers;
     reference_ = found.keyframe;
     last_keyframe_frame_ = frame.index;
@@ -513,7 +513,7 @@ TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
     track_without_map(frame, atlas, result);
     return result;
   }
-  const bool try_older = state_ == TrackingState::Ok && !older.empty() &&
+  const bool try_older = try_other_maps_ && state_ == TrackingState::Ok && !older.empty() &&
                          frames_in_map_ % static_cast<std::size_t>(place_.other_maps_every) == 0;
   if (try_older && relocalise_into(frame, atlas, older, result)) return result;
   Map& map = atlas.active();
@@ -536,7 +536,11 @@ TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
     accept(frame, map, T_cw, matched, local, anchor, result);
     return result;
   }
-  if (relocalise_into(frame, atlas, {active}, result)) return result;
+  // A failed frame relocalises in the active map first, then in the older ones (a jump into a
+  // place an older map knows: tracking in the new map fails on the first frame there).
+  std::vector<std::size_t> lost_in{active};
+  lost_in.insert(lost_in.end(), older.begin(), older.end());
+  if (relocalise_into(frame, atlas, lost_in, result)) return result;
   state_ = ++lost_frames_ > options_.lost_after_frames ? TrackingState::Lost : TrackingState::RecentlyLost;
   result.state = state_;
   return result;

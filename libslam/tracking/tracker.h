@@ -84,9 +84,11 @@ class Tracker {
 
   // Tracks one frame in the atlas (locks maps as needed). States:
   //   Ok: motion model, else the reference keyframe, then the local map; with more than one map,
-  //       every place.other_maps_every frames the other maps are tried first (relocalisation).
-  //   RecentlyLost (after a failed frame): the same, then relocalisation in the active map; the
-  //       motion model still predicts for tracking.motion_model_after_loss frames.
+  //       every place.other_maps_every frames the older maps are tried first (relocalisation;
+  //       not when loop closing merges maps: try_other_maps_while_tracking).
+  //   RecentlyLost (after a failed frame): the same, then relocalisation in the active map, else
+  //       in the older maps; the motion model still predicts for tracking.motion_model_after_loss
+  //       frames.
   //   Lost (RecentlyLost for tracking.lost_after_frames): relocalisation in every map; failing
   //       that, a new map starts from the frame.
   TrackResult track(TrackingFrame frame, Atlas& atlas);
@@ -100,6 +102,9 @@ class Tracker {
   // localize: localisation mode (ORB-SLAM's): frames are tracked and relocalised, the maps are
   // not changed (no keyframes, no points, no new map).
   void start_in_loaded_maps(bool localize);
+  // Off when loop closing merges maps: a map started after a loss then meets the older maps through
+  // merging (its keyframes), not by tracking leaving it for them (a return). On by default.
+  void try_other_maps_while_tracking(bool on) { try_other_maps_ = on; }
   const std::vector<MapLink>& links() const { return links_; }
 
  private:
@@ -158,6 +163,7 @@ class Tracker {
   TrackingState state_ = TrackingState::NotInitialized;
   bool needs_new_map_ = false;  // lost for good: the next initialisation starts a map
   bool localize_ = false;
+  bool try_other_maps_ = true;
   SE3 last_T_cw_ = SE3::Identity();
   SE3 last_T_cr_ = SE3::Identity();  // the last pose relative to the reference keyframe
   std::uint64_t corrections_seen_ = 0;

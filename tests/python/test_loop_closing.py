@@ -39,9 +39,9 @@ THREADED_ATE_M = 0.03
 
 
 def run_summary(run: dict) -> str:
-    """What a failed assertion shows of a run: enough to tell a lost track from a bad loop."""
-    keys = ("frame", "candidate_frame", "correction", "global_ba")
-    loops = [{k: loop.get(k) for k in keys} for loop in run["loops"]]
+    """What a failed assertion shows of a run: enough to tell a lost track from a bad loop or merge."""
+    keys = ("frame", "candidate_frame", "correction", "global_ba", "from_map")
+    loops = [{k: loop.get(k) for k in keys} for loop in run["loops"] + run.get("merges", [])]
     return json.dumps({"summary": run["summary"], "loops": loops})
 
 
@@ -161,3 +161,49 @@ def test_threaded_runs_close_the_loop_with_global_ba_beside_tracking(binary, mul
     assert run["loops"], "the threaded run closed no loop"
     assert all(loop["global_ba"] is not None for loop in run["loops"])
     assert ate(dataset, tmp_path / "threaded") < THREADED_ATE_M, run_summary(run)
+
+
+# Map merging: 2 s of black frames in the middle of the first lap (tracking lost for good; the
+# place after them is new to map 0, so map 1 starts), then the route goes on and returns to its
+# start, which map 0 knows: the two maps are merged there.
+BLACKOUT_FIRST, BLACKOUT_FRAMES = 300, 60
+# The merged run is compared with the run without the blackout and without loop closing: the
+# blackout removes the only constraint across its 2 s (nothing sees both sides), so what a merge
+# can give back is one map with odometry-level drift; the run with loop closing, which keeps that
+# constraint, reaches 0.012 m (docs/BENCHMARKS.md, "Map merging").
+MERGED_ATE_RATIO = 1.5
+
+
+@pytest.fixture(scope="module")
+def blackout(multi_lap, tmp_path_factory) -> Path:
+    from test_relocalisation import splice
+
+    dataset, _ = multi_lap
+    frames = len(true_centres(dataset))
+    out = tmp_path_factory.mktemp("blackout") / "blackout"
+    splice(dataset, out, [(0, BLACKOUT_FIRST), BLACKOUT_FRAMES, (BLACKOUT_FIRST + BLACKOUT_FRAMES, frames)])
+    return out
+
+
+@pytest.mark.parametrize("mode", ["sequential", "threaded"])
+def test_a_map_started_after_a_blackout_is_merged_into_the_first_one(
+    binary, multi_lap, blackout, runs, tmp_path, mode
+):
+    extra = ["--sequential"] if mode == "sequential" else []
+    run = slam(binary, blackout, tmp_path / "out", *extra)
+    frames = run["frames"]
+    new_map = [f for f in frames if f["map"] == 1]
+    assert new_map and new_map[0]["index"] >= BLACKOUT_FIRST + BLACKOUT_FRAMES, run_summary(run)
+    assert run["summary"]["maps"] == 1 and run["summary"]["merges"] == 1, run_summary(run)
+    merge = run["merges"][0]
+    assert (merge["from_map"], merge["map"], merge["frame_kept"]) == (0, 1, "from_map"), merge
+    assert merge["moved"]["keyframes"] > 0 and merge["welding"]["keyframes"] > 0, merge
+    # Every tracked frame, before the blackout and after it, is in the one trajectory.
+    tracked = sum(f["state"] == "OK" for f in frames)
+    assert all(f["state"] == "OK" for f in new_map)
+    trajectory = (tmp_path / "out" / "CameraTrajectory.txt").read_text().splitlines()
+    assert len([line for line in trajectory if line and line[0] != "#"]) == tracked
+    assert not list((tmp_path / "out").glob("CameraTrajectory_map*.txt"))
+    merged = ate(blackout, tmp_path / "out")
+    odometry = ate(multi_lap[0], runs["no_loops"][0])
+    assert merged <= MERGED_ATE_RATIO * odometry, (merged, odometry, run_summary(run))

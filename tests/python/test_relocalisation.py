@@ -136,6 +136,23 @@ def test_a_loss_that_started_a_new_map_returns_to_the_old_one(binary, route, tmp
     assert run["summary"]["returns"] == 1
 
 
+REAL_EXCERPTS = pytest.mark.parametrize(
+    "sequence, config, masked",
+    [("tum_fr1_rpy_first100", "tum_fr1.yaml", False), ("bonn_crowd_busy100", "bonn.yaml", True)],
+)
+
+
+def excerpt_options(config: str, masked: bool) -> list[str]:
+    """The options a real excerpt runs with; a masked one needs its config's model (else the test
+    skips), an unmasked one turns masking off."""
+    from test_slam_e2e import config_model
+
+    if masked:
+        config_model(ROOT / "configs" / config)
+        return []
+    return ["--set", "dynamic.enabled=false"]
+
+
 def drop_second(source: Path, out: Path, start: int) -> None:
     """`source` (TUM layout) without the 30 frames (1 s) from `start`: the camera jumps."""
     out.mkdir(parents=True)
@@ -150,24 +167,77 @@ def drop_second(source: Path, out: Path, start: int) -> None:
     shutil.copyfile(source / "groundtruth.txt", out / "groundtruth.txt")
 
 
-@pytest.mark.parametrize(
-    "sequence, config, masked",
-    [("tum_fr1_rpy_first100", "tum_fr1.yaml", False), ("bonn_crowd_busy100", "bonn.yaml", True)],
-)
+@REAL_EXCERPTS
 def test_a_second_dropped_from_a_real_excerpt_is_bridged_by_relocalisation(
     binary, shared_datasets, tmp_path, sequence, config, masked
 ):
-    from test_slam_e2e import config_model
-
-    if masked:
-        config_model(ROOT / "configs" / config)
+    extra = excerpt_options(config, masked)
     drop_second(shared_datasets / sequence, tmp_path / "gap", start=40)
-    extra = [] if masked else ["--set", "dynamic.enabled=false"]
     run = run_slam(binary, ROOT / "configs" / config, tmp_path / "gap", tmp_path / "out", *extra)
     assert run["summary"]["maps"] == 1
     after_gap = [f for f in run["frames"] if f["index"] >= 40]
     assert next(i for i, f in enumerate(after_gap) if f["state"] == "OK") < RELOCALISED_WITHIN
     assert sum(f["state"] == "OK" for f in after_gap) >= len(after_gap) - RELOCALISED_WITHIN
+
+
+def black_out(source: Path, out: Path, start: int, count: int) -> None:
+    """`source` (TUM layout) with its frames start .. start + count - 1 shown as black images (the
+    stamps and the ground truth kept): the camera is blind for a while and goes on moving."""
+    out.mkdir(parents=True)
+    for name in ("rgb", "depth"):
+        (out / name).symlink_to((source / name).resolve())
+    (out / "black").mkdir()
+    for name, dtype in (("rgb", np.uint8), ("depth", np.uint16)):
+        rows = [r for r in (source / f"{name}.txt").read_text().splitlines() if r.strip() and r[0] != "#"]
+        shape = cv2.imread(str(source / rows[0].split()[1]), cv2.IMREAD_UNCHANGED).shape
+        cv2.imwrite(str(out / "black" / f"{name}.png"), np.zeros(shape, dtype))
+        shown = [
+            f"{row.split()[0]} black/{name}.png" if start <= i < start + count else row
+            for i, row in enumerate(rows)
+        ]
+        (out / f"{name}.txt").write_text("\n".join(shown) + "\n")
+    shutil.copyfile(source / "groundtruth.txt", out / "groundtruth.txt")
+
+
+# Frames 10-44 black (over a second: lost for good). Relocalisation is turned off
+# (place.min_inliers above any frame's features) so that the loss starts a new map, as it does
+# when the place after a loss is one relocalisation cannot match; the new map sees what the first
+# one saw and the two are merged. (Later blackouts leave too little of the 100 frames for the new
+# map to reach loop.merge_min_keyframes and see the first map's places: docs/BENCHMARKS.md.)
+BLACKOUT_START, BLACKOUT_FRAMES = 10, 35
+MERGED_ATE_RATIO = 1.5  # of the run on the whole excerpt (the issue's bound)
+
+
+@REAL_EXCERPTS
+def test_a_map_started_after_a_blackout_in_a_real_excerpt_is_merged_back(
+    binary, shared_datasets, tmp_path, sequence, config, masked
+):
+    extra = excerpt_options(config, masked)
+    black_out(shared_datasets / sequence, tmp_path / "blind", BLACKOUT_START, BLACKOUT_FRAMES)
+    run = run_slam(
+        binary,
+        ROOT / "configs" / config,
+        tmp_path / "blind",
+        tmp_path / "out",
+        "--set",
+        "place.min_inliers=10000",
+        *extra,
+    )
+    assert any(f["map"] == 1 for f in run["frames"]), run["summary"]
+    assert run["summary"]["maps"] == 1 and run["summary"]["merges"] == 1, run["summary"]
+    assert run["merges"][0]["from_map"] == 0
+    whole = run_slam(
+        binary, ROOT / "configs" / config, shared_datasets / sequence, tmp_path / "whole", *extra
+    )
+    assert whole["summary"]["maps"] == 1
+    merged = position_errors(tmp_path / "blind", tmp_path / "out")
+    reference = position_errors(shared_datasets / sequence, tmp_path / "whole")
+    assert len(merged) == run["summary"]["tracked"]
+    rmse = {
+        name: float(np.sqrt(np.mean(np.square(list(e.values())))))
+        for name, e in (("merged", merged), ("whole", reference))
+    }
+    assert rmse["merged"] <= MERGED_ATE_RATIO * rmse["whole"], rmse
 
 
 def test_retrieval_finds_a_frame_of_the_same_place_for_nearly_every_query(binary, route, tmp_path):

@@ -173,6 +173,7 @@ TEST(Map, PointStatisticsFollowThePositionAndTheDescriptorFollowsTheViews) {
   const auto descriptor_of = [&](Id keyframe) { return map.keyframe(keyframe)->features.descriptors.ptr(0); };
   const auto expected = [&](const std::vector<Id>& views) {
     std::vector<const unsigned char*> descriptors;
+    descriptors.reserve(views.size());
     for (Id k : views) descriptors.push_back(descriptor_of(k));
     return Map::central_descriptor(descriptors);
   };
@@ -203,6 +204,135 @@ TEST(Atlas, NewMapsKeepOldOnesValid) {
   EXPECT_EQ(atlas.size(), 21u);
   EXPECT_EQ(first.keyframes().size(), 1u);  // the reference survived growth
   EXPECT_EQ(&atlas.map(0), &first);
+}
+
+// A small map of its own: keyframes in a chain (spanning tree along it), points seen by neighbours.
+struct ChainMap {
+  Map map;
+  std::vector<Id> keyframes, points;
+  explicit ChainMap(int count, WordId first_word = 1) {
+    for (int n = 0; n < count; ++n) {
+      KeyFrame k = keyframe_with(40, 0.1 * n);  // keypoints 0-19: points shared with the next, 20-39: the last
+      k.bow.words = {{first_word + static_cast<WordId>(n), 1.0}};
+      keyframes.push_back(map.add_keyframe(std::move(k)));
+    }
+    for (std::size_t n = 1; n < keyframes.size(); ++n) {
+      for (int i = 0; i < 20; ++i) {
+        MapPoint p;
+        p.position = {0.1 * static_cast<double>(n), 0.01 * i, 2.0};
+        p.first_keyframe = keyframes[n - 1];
+        const Id id = map.add_point(std::move(p));
+        map.add_observation(id, keyframes[n - 1], i);
+        map.add_observation(id, keyframes[n], 20 + i);
+        points.push_back(id);
+      }
+      map.update_connections(keyframes[n]);
+    }
+  }
+};
+
+TEST(Map, AbsorbMovesEveryKeyframeAndPointWithNewIdsAndItsFrame) {
+  ChainMap a(2), b(3, 100);
+  b.map.keyframe(b.keyframes[2])->loop_edges = {b.keyframes[0]};
+  b.map.keyframe(b.keyframes[0])->loop_edges = {b.keyframes[2]};
+  const std::size_t kf_a = a.map.keyframes().size(), pt_a = a.map.points().size();
+  const std::size_t kf_b = b.map.keyframes().size(), pt_b = b.map.points().size();
+  SE3 T_ab = SE3::Identity();
+  T_ab.linear() = Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T_ab.translation() = Eigen::Vector3d(1.0, -2.0, 0.5);
+  const MapPoint point_before = *b.map.point(b.points[5]);
+  const KeyFrame keyframe_before = *b.map.keyframe(b.keyframes[1]);
+
+  const MapRemap remap = a.map.absorb(b.map, T_ab);
+
+  EXPECT_TRUE(b.map.keyframes().empty() && b.map.points().empty());
+  EXPECT_EQ(b.map.corrections(), 1u);  // work copied from b before is dropped
+  EXPECT_EQ(a.map.keyframes().size(), kf_a + kf_b);
+  EXPECT_EQ(a.map.points().size(), pt_a + pt_b);
+  ASSERT_EQ(remap.keyframes.size(), kf_b);
+  for (const auto& [old_id, new_id] : remap.keyframes) EXPECT_GE(new_id, static_cast<Id>(kf_a));
+  // Positions and poses in a's frame: the same camera sees the same point at the same place.
+  const MapPoint& p = *a.map.point(remap.points.at(b.points[5]));
+  EXPECT_TRUE(p.position.isApprox(T_ab * point_before.position));
+  const KeyFrame& k = *a.map.keyframe(remap.keyframes.at(b.keyframes[1]));
+  EXPECT_TRUE((k.T_cw * p.position).isApprox(keyframe_before.T_cw * point_before.position));
+  // Every cross-reference follows the new ids.
+  for (const auto& [keyframe, keypoint] : p.observations) {
+    ASSERT_NE(a.map.keyframe(keyframe), nullptr);
+    EXPECT_EQ(a.map.keyframe(keyframe)->points[static_cast<std::size_t>(keypoint)], p.id);
+  }
+  EXPECT_EQ(p.first_keyframe, remap.keyframes.at(point_before.first_keyframe));
+  EXPECT_EQ(k.parent, remap.keyframes.at(keyframe_before.parent));
+  for (const auto& [other, weight] : k.covisible) EXPECT_EQ(a.map.keyframe(other)->covisible.at(k.id), weight);
+  EXPECT_EQ(a.map.keyframe(remap.keyframes.at(b.keyframes[2]))->loop_edges,
+            std::set<Id>{remap.keyframes.at(b.keyframes[0])});
+  // b's keyframes are in a's database under their new ids; the next ids come after them.
+  EXPECT_EQ(a.map.indexed_keyframes(), kf_a + kf_b);
+  const auto candidates = a.map.place_candidates(keyframe_before.bow, PlaceQueryOptions{});
+  ASSERT_FALSE(candidates.empty());
+  EXPECT_EQ(candidates.front().keyframe, k.id);
+  EXPECT_GT(a.map.add_keyframe(keyframe_with(1, 0.0)), remap.keyframes.rbegin()->second);
+}
+
+TEST(Map, TransformMovesTheWholeMapRigidly) {
+  ChainMap chain(3);
+  SE3 T = SE3::Identity();
+  T.linear() = Eigen::AngleAxisd(-0.7, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.2, 0.4, -1.0);
+  const std::map<Id, MapPoint> points = chain.map.points();
+  const std::map<Id, KeyFrame> keyframes = chain.map.keyframes();
+  chain.map.transform(T);
+  for (const auto& [id, p] : points) {
+    EXPECT_TRUE(chain.map.point(id)->position.isApprox(T * p.position));
+    for (const auto& [keyframe, keypoint] : p.observations) {  // seen from the same camera as before
+      const Eigen::Vector3d seen = chain.map.keyframe(keyframe)->T_cw * chain.map.point(id)->position;
+      EXPECT_TRUE(seen.isApprox(keyframes.at(keyframe).T_cw * p.position));
+    }
+  }
+}
+
+TEST(Map, GraftTreeReRootsTheOtherTreeUnderTheGivenParent) {
+  Map map;
+  std::vector<Id> ids;
+  ids.reserve(6);
+  for (int n = 0; n < 6; ++n) ids.push_back(map.add_keyframe(keyframe_with(1, 0.1 * n)));
+  // two trees: 0 <- 1 <- 2 and 3 <- 4 <- 5
+  map.keyframe(ids[1])->parent = ids[0];
+  map.keyframe(ids[2])->parent = ids[1];
+  map.keyframe(ids[4])->parent = ids[3];
+  map.keyframe(ids[5])->parent = ids[4];
+  EXPECT_EQ(map.tree_root(ids[5]), ids[3]);
+  map.graft_tree(ids[4], ids[2]);  // 4 becomes its tree's root, below 2
+  EXPECT_EQ(map.keyframe(ids[4])->parent, ids[2]);
+  EXPECT_EQ(map.keyframe(ids[3])->parent, ids[4]);
+  EXPECT_EQ(map.keyframe(ids[5])->parent, ids[4]);
+  for (Id id : ids) EXPECT_EQ(map.tree_root(id), ids[0]);
+  map.graft_tree(ids[5], ids[1]);  // the same tree now: nothing changes (no cycle)
+  EXPECT_EQ(map.keyframe(ids[5])->parent, ids[4]);
+}
+
+TEST(Atlas, AMergedMapCannotBecomeActiveAndItsKeyframesAreFoundInTheOther) {
+  Atlas atlas;
+  atlas.start_new_map();
+  atlas.start_new_map();                  // maps 0, 1, 2; 2 active
+  EXPECT_FALSE(atlas.begin_merge(2, 0));  // the active map is never merged away
+  ASSERT_TRUE(atlas.begin_merge(0, 2));
+  EXPECT_FALSE(atlas.begin_merge(0, 1));  // already being merged
+  EXPECT_FALSE(atlas.set_active(0));      // tracking cannot go into it any more
+  EXPECT_EQ(atlas.active_index(), 2u);
+  atlas.finish_merge({0, 2, 40, {{5, 17}, {6, 18}}});
+  EXPECT_EQ(atlas.merged_into(0), std::optional<std::size_t>(2));
+  EXPECT_EQ(atlas.merged_into(1), std::nullopt);
+  EXPECT_EQ(atlas.live_maps(), 2u);
+  EXPECT_EQ(atlas.resolve(0, 6), (std::pair<std::size_t, Id>{2, 18}));
+  EXPECT_EQ(atlas.resolve(0, 9), (std::pair<std::size_t, Id>{2, kNoId}));  // not carried over
+  EXPECT_EQ(atlas.resolve(1, 6), (std::pair<std::size_t, Id>{1, 6}));
+  ASSERT_TRUE(atlas.set_active(1));
+  ASSERT_TRUE(atlas.begin_merge(2, 1));  // map 2 (holding map 0's keyframes) merged on into 1
+  atlas.finish_merge({2, 1, 90, {{18, 3}}});
+  EXPECT_EQ(atlas.resolve(0, 6), (std::pair<std::size_t, Id>{1, 3}));  // through both merges
+  EXPECT_FALSE(atlas.set_active(2));
+  EXPECT_EQ(atlas.live_maps(), 1u);
 }
 
 }  // namespace
