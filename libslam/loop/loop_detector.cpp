@@ -127,12 +127,18 @@ std::optional<LoopMatch> LoopDetector::verify(const KeyFrame& k, const Sides& si
 bool LoopDetector::plausible(const KeyFrame& k, const Map& map, const LoopMatch& match) const {
   const KeyFrame* candidate = map.keyframe(match.candidate);
   if (!candidate) return false;
-  double path = 0.0;
-  const KeyFrame* previous = nullptr;
-  for (auto it = map.keyframes().find(match.candidate); it != map.keyframes().end() && it->first <= k.id; ++it) {
-    if (previous) path += (it->second.centre() - previous->centre()).norm();
-    previous = &it->second;
+  // The camera's path from the candidate to k: their keyframes in frame order (ids follow it too,
+  // except for keyframes a merge brought in under new ids).
+  std::vector<std::pair<std::size_t, Eigen::Vector3d>> path_keyframes;
+  for (const auto& [id, other] : map.keyframes()) {
+    if (other.frame_index >= candidate->frame_index && other.frame_index <= k.frame_index)
+      path_keyframes.emplace_back(other.frame_index, other.centre());
   }
+  std::sort(path_keyframes.begin(), path_keyframes.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  double path = 0.0;
+  for (std::size_t i = 1; i < path_keyframes.size(); ++i)
+    path += (path_keyframes[i].second - path_keyframes[i - 1].second).norm();
   const Eigen::Vector3d corrected_centre = (match.T_kc * candidate->T_cw).inverse().translation();
   return (corrected_centre - k.centre()).norm() <= options_.drift_floor_m + options_.max_drift_ratio * path;
 }
@@ -171,15 +177,17 @@ std::optional<LoopMatch> LoopDetector::carry_forward(const KeyFrame& k, const Si
 }
 
 std::optional<LoopMatch> LoopDetector::advance(std::optional<Pending>& pending, const KeyFrame& k, const Sides& sides,
-                                               LoopDetection& detection) const {
+                                               std::size_t accept_inliers, LoopDetection& detection) const {
   if (auto carried = carry_forward(k, sides, pending->match)) {
     carried->confirmations = pending->match.confirmations + 1;
     pending->match = *carried;
   }
   ++pending->tried;
   std::optional<LoopMatch> out;
-  if (pending->match.confirmations >= static_cast<std::size_t>(options_.confirmations)) {
-    if (pending->match.keyframe == k.id) out = pending->match;
+  const bool confirmed = pending->match.confirmations >= static_cast<std::size_t>(options_.confirmations);
+  const bool carried_here = pending->match.keyframe == k.id;
+  if (confirmed && (!carried_here || pending->match.inliers >= accept_inliers)) {
+    if (carried_here) out = pending->match;
     pending.reset();
   } else if (pending->tried >= options_.pending_keyframes) {
     pending.reset();
@@ -220,7 +228,7 @@ LoopDetection LoopDetector::detect(Id keyframe, const Map& map) {
   if (!k || k->bow.empty()) return detection;
   const Sides sides{map, map};
   if (pending_) {
-    detection.loop = advance(pending_, *k, sides, detection);
+    detection.loop = advance(pending_, *k, sides, 0, detection);
     if (detection.loop || detection.pending) return detection;
   }
   if (keyframe <= quiet_until_ || map.keyframes().size() < static_cast<std::size_t>(options_.min_keyframes))
@@ -247,7 +255,11 @@ LoopDetection LoopDetector::detect_merge(Id keyframe, const Map& map, const std:
     if (other == others.end()) {
       pending_merge_.reset();
     } else {
-      detection.loop = advance(pending_merge_, *k, Sides{map, *other->map}, detection);
+      // A merge moves a whole map by this one keyframe's pose: it is taken on a keyframe that
+      // matched as well as a candidate must at verification (loop.min_inliers), not merely enough
+      // to confirm (a weld from a weak match leaves the two maps apart at the seam).
+      detection.loop = advance(pending_merge_, *k, Sides{map, *other->map},
+                               static_cast<std::size_t>(options_.min_inliers), detection);
       if (detection.loop || detection.pending) return detection;
     }
   }

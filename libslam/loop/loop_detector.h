@@ -12,9 +12,9 @@
 //     covisible window are projected into K, matched, and the pose optimised (pose-only, robust),
 //     twice. Enough inliers (loop.min_inliers) make C verified, if the correction is plausible:
 //     K's camera centre may move by at most loop.drift_floor_m + loop.max_drift_ratio x the length
-//     of the keyframe path from C to K (a drift check ORB-SLAM does not make: two identical rooms
-//     pass every appearance and geometry test, but the correction between them is the distance
-//     between the rooms, far more than any drift over the path between them).
+//     of the keyframe path from C to K, in frame order (a drift check ORB-SLAM does not make: two
+//     identical rooms pass every appearance and geometry test, but the correction between them is
+//     the distance between the rooms, far more than any drift over the path between them).
 //  3. Confirmation: the same correction must explain K's covisible neighbours N (their pose
 //     T_NW' = T_NW T_KW^-1 T_KW', refined by the same guided search, with loop.confirm_min_inliers).
 //     With loop.confirmations of them the loop is detected at once; otherwise C stays pending and the
@@ -22,8 +22,9 @@
 //     forward the same way. A loop is reported for the newest keyframe that verified it.
 // Merges (detect_merge): the same three steps with the candidates taken from the databases of the
 // atlas's other maps (every keyframe of theirs may be one; no drift check, as there is no path
-// between two maps), once the keyframe's own map has loop.merge_min_keyframes keyframes. The
-// verified similarity then relates the two maps' frames (loop/map_merger.h).
+// between two maps), once the keyframe's own map has loop.merge_min_keyframes keyframes, and a
+// candidate confirmed by later keyframes is taken only on one that matched with loop.min_inliers.
+// The verified similarity then relates the two maps' frames (loop/map_merger.h).
 // Detection reads the maps under their shared locks only. Masked (dynamic) features never became map
 // points or words, so a person seen in two places cannot make two places look alike.
 #include <optional>
@@ -99,9 +100,10 @@ class LoopDetector {
   std::size_t confirm_with_neighbours(const KeyFrame& k, const Sides& sides, const LoopMatch& match) const;
   std::optional<LoopMatch> carry_forward(const KeyFrame& k, const Sides& sides, const LoopMatch& pending) const;
   // A pending candidate and the next keyframe: confirmed (returned when `k` is the keyframe that
-  // confirmed it), still pending, or dropped.
+  // confirmed it, with at least `accept_inliers` pose inliers; fewer keep it pending), still
+  // pending, or dropped.
   std::optional<LoopMatch> advance(std::optional<Pending>& pending, const KeyFrame& k, const Sides& sides,
-                                   LoopDetection& detection) const;
+                                   std::size_t accept_inliers, LoopDetection& detection) const;
   // Verifies candidates in turn: the first confirmed one is returned, the first verified but not
   // yet confirmed one becomes `pending`. `check_drift`: loops (the drift allowance applies).
   std::optional<LoopMatch> try_candidates(const KeyFrame& k, const Sides& sides,
