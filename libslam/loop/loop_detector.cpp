@@ -1,6 +1,7 @@
 #include "loop/loop_detector.h"
 
 #include <algorithm>
+#include <cmath>
 #include <set>
 
 #include "place/bow_matcher.h"
@@ -143,6 +144,12 @@ bool LoopDetector::plausible(const KeyFrame& k, const Map& map, const LoopMatch&
   return (corrected_centre - k.centre()).norm() <= options_.drift_floor_m + options_.max_drift_ratio * path;
 }
 
+bool LoopDetector::agrees(const SE3& implied, const SE3& refined) const {
+  const double moved = (refined.inverse().translation() - implied.inverse().translation()).norm();
+  const double turned = Eigen::AngleAxisd(refined.linear() * implied.linear().transpose()).angle() * 180.0 / M_PI;
+  return moved <= options_.merge_confirm_max_m && turned <= options_.merge_confirm_max_deg;
+}
+
 std::size_t LoopDetector::confirm_with_neighbours(const KeyFrame& k, const Sides& sides, const LoopMatch& match) const {
   const KeyFrame* candidate = sides.target.keyframe(match.candidate);
   if (!candidate) return 0;
@@ -152,10 +159,11 @@ std::size_t LoopDetector::confirm_with_neighbours(const KeyFrame& k, const Sides
   for (Id id : sides.own.best_covisible(k.id, kConfirmingNeighbours)) {
     const KeyFrame* n = sides.own.keyframe(id);
     if (!n) continue;
-    SE3 T_nw = n->T_cw * k.T_cw.inverse() * T_kw_corrected;
+    const SE3 implied = n->T_cw * k.T_cw.inverse() * T_kw_corrected;
+    SE3 T_nw = implied;
     std::vector<Id> matched;
-    if (guided_search(*n, sides.target, window, T_nw, matched) >=
-        static_cast<std::size_t>(options_.confirm_min_inliers))
+    const std::size_t inliers = guided_search(*n, sides.target, window, T_nw, matched);
+    if (inliers >= static_cast<std::size_t>(options_.confirm_min_inliers) && (!sides.merge || agrees(implied, T_nw)))
       ++confirmed;
   }
   return confirmed;
@@ -167,11 +175,13 @@ std::optional<LoopMatch> LoopDetector::carry_forward(const KeyFrame& k, const Si
   const KeyFrame* candidate = sides.target.keyframe(pending.candidate);
   if (!earlier || !candidate) return std::nullopt;
   // The drift between the earlier keyframe and this one is small: carry its correction over.
-  SE3 T_kw = k.T_cw * earlier->T_cw.inverse() * pending.T_kc * candidate->T_cw;
+  const SE3 implied = k.T_cw * earlier->T_cw.inverse() * pending.T_kc * candidate->T_cw;
+  SE3 T_kw = implied;
   LoopMatch out = pending;
   out.keyframe = k.id;
   out.inliers = guided_search(k, sides.target, window_of(sides.target, pending.candidate), T_kw, out.matched);
   if (out.inliers < static_cast<std::size_t>(options_.confirm_min_inliers)) return std::nullopt;
+  if (sides.merge && !agrees(implied, T_kw)) return std::nullopt;
   out.T_kc = T_kw * candidate->T_cw.inverse();
   return out;
 }
@@ -258,7 +268,7 @@ LoopDetection LoopDetector::detect_merge(Id keyframe, const Map& map, const std:
       // A merge moves a whole map by this one keyframe's pose: it is taken on a keyframe that
       // matched as well as a candidate must at verification (loop.min_inliers), not merely enough
       // to confirm (a weld from a weak match leaves the two maps apart at the seam).
-      detection.loop = advance(pending_merge_, *k, Sides{map, *other->map},
+      detection.loop = advance(pending_merge_, *k, Sides{map, *other->map, true},
                                static_cast<std::size_t>(options_.min_inliers), detection);
       if (detection.loop || detection.pending) return detection;
     }
@@ -269,7 +279,7 @@ LoopDetection LoopDetector::detect_merge(Id keyframe, const Map& map, const std:
   for (const OtherMap& other : others) {
     const std::vector<PlaceCandidate> candidates = other.map->place_candidates(k->bow, query);
     detection.candidates += candidates.size();
-    detection.loop = try_candidates(*k, Sides{map, *other.map}, candidates, false, pending_merge_, detection);
+    detection.loop = try_candidates(*k, Sides{map, *other.map, true}, candidates, false, pending_merge_, detection);
     if (pending_merge_) pending_merge_->match.candidate_map = other.index;
     if (detection.loop) detection.loop->candidate_map = other.index;
     if (detection.loop || detection.pending) return detection;

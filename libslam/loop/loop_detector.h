@@ -22,8 +22,12 @@
 //     forward the same way. A loop is reported for the newest keyframe that verified it.
 // Merges (detect_merge): the same three steps with the candidates taken from the databases of the
 // atlas's other maps (every keyframe of theirs may be one; no drift check, as there is no path
-// between two maps), once the keyframe's own map has loop.merge_min_keyframes keyframes, and a
-// candidate confirmed by later keyframes is taken only on one that matched with loop.min_inliers.
+// between two maps), once the keyframe's own map has loop.merge_min_keyframes keyframes. A merge
+// moves a whole map by one keyframe's pose, so its confirmations are stricter: a confirming
+// keyframe's pose, refined by the guided search, must stay within loop.merge_confirm_max_m /
+// merge_confirm_max_deg of the pose the correction implied (a neighbour that finds a good pose of
+// its own somewhere else confirms nothing), and a candidate confirmed by later keyframes is taken
+// only on one that matched with loop.min_inliers.
 // The verified similarity then relates the two maps' frames (loop/map_merger.h).
 // Detection reads the maps under their shared locks only. Masked (dynamic) features never became map
 // points or words, so a person seen in two places cannot make two places look alike.
@@ -89,6 +93,7 @@ class LoopDetector {
   struct Sides {
     const Map& own;
     const Map& target;
+    bool merge = false;  // confirmations must also agree with the correction (merge_confirm_max_*)
   };
   std::optional<LoopMatch> verify(const KeyFrame& k, const Sides& sides, const KeyFrame& candidate, double score) const;
   bool plausible(const KeyFrame& k, const Map& map, const LoopMatch& match) const;
@@ -97,6 +102,8 @@ class LoopDetector {
   std::size_t guided_search(const KeyFrame& k, const Map& target, const std::vector<Id>& window, SE3& T_kw,
                             std::vector<Id>& matched) const;
   std::vector<Id> window_of(const Map& map, Id candidate) const;
+  // Merges: a confirming keyframe's refined pose stays near the pose the correction gave it.
+  bool agrees(const SE3& implied, const SE3& refined) const;
   std::size_t confirm_with_neighbours(const KeyFrame& k, const Sides& sides, const LoopMatch& match) const;
   std::optional<LoopMatch> carry_forward(const KeyFrame& k, const Sides& sides, const LoopMatch& pending) const;
   // A pending candidate and the next keyframe: confirmed (returned when `k` is the keyframe that

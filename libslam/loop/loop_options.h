@@ -42,6 +42,10 @@ struct LoopOptions {
   // other maps every frame (place.other_maps_every): a return there would leave the new map apart.
   bool merge = true;
   int merge_min_keyframes = 6;  // keyframes a map needs before it looks for other maps
+  // A confirming keyframe's refined pose may differ from the one the merge's correction implies by
+  // this much at most (loop/loop_detector.h).
+  double merge_confirm_max_m = 0.15;
+  double merge_confirm_max_deg = 5.0;
 
   template <class V>
   void visit(V& v) {
@@ -68,6 +72,9 @@ struct LoopOptions {
     v("global_ba_iterations", global_ba_iterations, Spec("global BA iterations").range(1, 1000));
     v("merge", merge, Spec("merge maps that see the same place (needs loop.enabled)"));
     v("merge_min_keyframes", merge_min_keyframes, Spec("keyframes a map needs before merging").range(2, 100000));
+    v("merge_confirm_max_m", merge_confirm_max_m, Spec("merge confirmations: pose deviation allowed [m]").positive());
+    v("merge_confirm_max_deg", merge_confirm_max_deg,
+      Spec("merge confirmations: rotation deviation allowed [deg]").positive());
   }
   void check(Issues& issues, const std::string& prefix) const;
 };

@@ -172,12 +172,11 @@ BLACKOUT_FIRST, BLACKOUT_FRAMES = 300, 60
 # can give back is one map with odometry-level drift; the run with loop closing, which keeps that
 # constraint, reaches 0.012 m (docs/BENCHMARKS.md, "Map merging").
 MERGED_ATE_RATIO = 1.5
-# Threaded runs are checked for the merge itself, not for its accuracy: in about one threaded run
-# in five the merge is taken on a weak match (its frame change 10-14 degrees off the other runs',
-# half the points fused) and the first map's start ends up to 1.5 m from the frames tracked there
-# after the merge (0.29-0.46 m ATE; the others 0.023-0.065 m, like threaded runs of the whole route
-# without loop closing). A known defect, docs/BENCHMARKS.md "Map merging"; the sequential run is
-# exact and carries the accuracy bound.
+# Threaded runs differ in when local mapping gets to a keyframe, and so in which keyframe the merge
+# is taken on: 0.018-0.036 m over 11 runs on a quiet machine since merge confirmations must agree
+# with the correction (before: 3 of 13 runs at 0.16-0.46 m; docs/BENCHMARKS.md, "Map merging").
+# The bound leaves room for a loaded machine.
+THREADED_MERGED_ATE_M = 0.08
 
 
 @pytest.fixture(scope="module")
@@ -210,8 +209,9 @@ def test_a_map_started_after_a_blackout_is_merged_into_the_first_one(
     trajectory = (tmp_path / "out" / "CameraTrajectory.txt").read_text().splitlines()
     assert len([line for line in trajectory if line and line[0] != "#"]) == tracked
     assert not list((tmp_path / "out").glob("CameraTrajectory_map*.txt"))
-    if mode == "threaded":
-        return
     merged = ate(blackout, tmp_path / "out")
+    if mode == "threaded":
+        assert merged < THREADED_MERGED_ATE_M, (merged, run_summary(run))
+        return
     odometry = ate(multi_lap[0], runs["no_loops"][0])
     assert merged <= MERGED_ATE_RATIO * odometry, (merged, odometry, run_summary(run))
