@@ -10,16 +10,11 @@ namespace {
 
 constexpr double kRadToDeg = 180.0 / M_PI;
 
-Id new_id(const std::map<Id, Id>& remap, Id id) {
-  const auto it = remap.find(id);
-  return it == remap.end() ? kNoId : it->second;
-}
-
 // The verified match with the candidate side's ids as they are in the merged map.
 LoopMatch remapped_match(const LoopMatch& match, const MapRemap& remap) {
   LoopMatch out = match;
-  out.candidate = new_id(remap.keyframes, match.candidate);
-  for (Id& point : out.matched) point = point == kNoId ? kNoId : new_id(remap.points, point);
+  out.candidate = remapped(remap.keyframes, match.candidate);
+  for (Id& point : out.matched) point = remapped(remap.points, point);
   return out;
 }
 
@@ -60,6 +55,7 @@ MergeReport MapMerger::merge(const LoopMatch& match, Map& into, Map& from, bool 
   report.keyframes_moved = from.keyframes().size();
   report.points_moved = from.points().size();
   report.remap = into.absorb(from, keep_from_frame ? SE3::Identity() : SE3(T_from_into.inverse()));
+  report.merged = true;
   const LoopMatch welded = remapped_match(match, report.remap);
   if (welded.candidate == kNoId) return report;
   // 3. Welding: K and its covisible window (already in place) fused with the candidate's.

@@ -28,6 +28,7 @@
 namespace sp {
 
 struct MergeReport {
+  bool merged = false;              // false: the keyframe or the candidate was gone (nothing changed)
   MapRemap remap;                   // the ids B's keyframes and points got in A
   bool moved_into_other = false;    // A moved into B's frame (B is the older map)
   std::size_t keyframes_moved = 0;  // B's keyframes (and points) now in A

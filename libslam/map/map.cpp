@@ -332,12 +332,12 @@ std::vector<Id> Map::best_covisible(Id id, std::size_t count) const {
 
 namespace sp {
 
-namespace {
-
 Id remapped(const std::map<Id, Id>& remap, Id id) {
   const auto it = remap.find(id);
   return it == remap.end() ? kNoId : it->second;
 }
+
+namespace {
 
 void move_point(MapPoint& p, const SE3& T_new_old) {
   p.position = T_new_old * p.position;
@@ -467,6 +467,11 @@ void Atlas::finish_merge(MapMerge merge) {
   std::lock_guard lock(mutex_);
   states_.at(merge.from) = MapState::Merged;
   merges_.push_back(std::move(merge));
+}
+
+void Atlas::cancel_merge(std::size_t from) {
+  std::lock_guard lock(mutex_);
+  if (from < states_.size() && states_[from] == MapState::Merging) states_[from] = MapState::Live;
 }
 
 std::optional<std::size_t> Atlas::merged_into(std::size_t map) const {

@@ -82,6 +82,9 @@ struct MapRemap {
   std::map<Id, Id> points;
 };
 
+// The id `id` was given in `remap` (kNoId when it was not carried over, or is kNoId).
+Id remapped(const std::map<Id, Id>& remap, Id id);
+
 class Map {
  public:
   static constexpr int kCovisibilityEdge = 15;  // shared points for a covisibility edge
@@ -222,9 +225,12 @@ class Atlas {
   Map& start_new_map();
   // Merging (the loop-closing stage only): begin_merge reserves `from` (false, and nothing
   // changes, when it is the active map, or either map is merged or being merged); from then on
-  // tracking cannot make it active. finish_merge records the merge and marks `from` merged.
+  // tracking cannot make it active. finish_merge records the merge and marks `from` merged;
+  // cancel_merge undoes begin_merge.
   bool begin_merge(std::size_t from, std::size_t into);
   void finish_merge(MapMerge merge);
+  // The merge begun did not happen (its keyframes went meanwhile): `from` is live again.
+  void cancel_merge(std::size_t from);
   // The map `map` was merged into, if it was.
   std::optional<std::size_t> merged_into(std::size_t map) const;
   // Where keyframe `id` of map `map` is now: followed through the merges since (the same pair

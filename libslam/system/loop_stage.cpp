@@ -88,6 +88,15 @@ void LoopStage::process(const KeyframeJob& job) {
   }
 }
 
+LoopRecord LoopStage::detected_record(const KeyframeJob& job, const LoopMatch& match, double detect_ms) {
+  LoopRecord record;
+  record.frame = job.frame;
+  record.map = job.map;
+  record_match(match, record);
+  record.detect_ms = detect_ms;
+  return record;
+}
+
 std::size_t LoopStage::add_record(const LoopRecord& record) {
   std::lock_guard lock(records_mutex_);
   records_.push_back(record);
@@ -96,11 +105,7 @@ std::size_t LoopStage::add_record(const LoopRecord& record) {
 
 void LoopStage::close_loop(const KeyframeJob& job, const LoopMatch& match, double detect_ms) {
   Map& map = atlas_.map(job.map);
-  LoopRecord record;
-  record.frame = job.frame;
-  record.map = job.map;
-  record_match(match, record);
-  record.detect_ms = detect_ms;
+  LoopRecord record = detected_record(job, match, detect_ms);
   stop_global_ba();  // a newer loop supersedes a running global BA
   const Stopwatch correct_time;
   {
@@ -118,13 +123,11 @@ void LoopStage::close_loop(const KeyframeJob& job, const LoopMatch& match, doubl
 
 void LoopStage::try_merge(const KeyframeJob& job) {
   const Stopwatch detect_time;
-  std::vector<std::size_t> maps;  // the keyframe's and every other live map with keyframes, by index
-  for (std::size_t m = 0; m < atlas_.size(); ++m) {
-    if (m == job.map || !atlas_.merged_into(m)) maps.push_back(m);
-  }
+  // The keyframe's map and every other live map, shared-locked in index order.
   std::vector<std::shared_lock<std::shared_mutex>> locks;
   std::vector<OtherMap> others;
-  for (std::size_t m : maps) {
+  for (std::size_t m = 0; m < atlas_.size(); ++m) {
+    if (m != job.map && atlas_.merged_into(m)) continue;
     Map& map = atlas_.map(m);
     locks.emplace_back(map.mutex());
     if (m != job.map && !map.keyframes().empty()) others.push_back({m, &map});
@@ -143,11 +146,7 @@ void LoopStage::merge(const KeyframeJob& job, const LoopMatch& match, double det
     spdlog::debug("merge of map {} into map {} skipped: tracking is in map {}", from, job.map, atlas_.active_index());
     return;
   }
-  LoopRecord record;
-  record.frame = job.frame;
-  record.map = job.map;
-  record_match(match, record);
-  record.detect_ms = detect_ms;
+  LoopRecord record = detected_record(job, match, detect_ms);
   stop_global_ba();
   const Stopwatch merge_time;
   Map& into = atlas_.map(job.map);
@@ -157,6 +156,10 @@ void LoopStage::merge(const KeyframeJob& job, const LoopMatch& match, double det
     std::unique_lock first(from < job.map ? other.mutex() : into.mutex());
     std::unique_lock second(from < job.map ? into.mutex() : other.mutex());
     report = merger_.merge(match, into, other, from < job.map);
+  }
+  if (!report.merged) {  // local mapping culled the keyframe or the candidate after detection
+    atlas_.cancel_merge(from);
+    return;
   }
   record.correct_ms = merge_time.milliseconds();
   record_correction(report.weld, record);

@@ -53,6 +53,7 @@ class LoopStage {
   void close_loop(const KeyframeJob& job, const LoopMatch& match, double detect_ms);
   void try_merge(const KeyframeJob& job);
   void merge(const KeyframeJob& job, const LoopMatch& match, double detect_ms);
+  static LoopRecord detected_record(const KeyframeJob& job, const LoopMatch& match, double detect_ms);
   std::size_t add_record(const LoopRecord& record);
   void stop_global_ba();
   void start_global_ba(std::size_t map, std::size_t record);

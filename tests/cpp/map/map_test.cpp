@@ -335,5 +335,15 @@ TEST(Atlas, AMergedMapCannotBecomeActiveAndItsKeyframesAreFoundInTheOther) {
   EXPECT_EQ(atlas.live_maps(), 1u);
 }
 
+TEST(Atlas, ACancelledMergeLeavesTheMapLive) {
+  Atlas atlas;
+  atlas.start_new_map();  // maps 0, 1; 1 active
+  ASSERT_TRUE(atlas.begin_merge(0, 1));
+  atlas.cancel_merge(0);
+  EXPECT_EQ(atlas.merged_into(0), std::nullopt);
+  EXPECT_EQ(atlas.live_maps(), 2u);
+  EXPECT_TRUE(atlas.set_active(0));
+}
+
 }  // namespace
 }  // namespace sp
