@@ -215,3 +215,125 @@ def test_a_map_started_after_a_blackout_is_merged_into_the_first_one(
         return
     odometry = ate(multi_lap[0], runs["no_loops"][0])
     assert merged <= MERGED_ATE_RATIO * odometry, (merged, odometry, run_summary(run))
+
+
+# People at the places loop closing looks at: the route's start (and so its revisit) looks at the
+# far wall with two people standing either side of its poster, and the same person (one texture,
+# one size) stands at two other places of the lap, seen from as close at frames ~330 and ~750.
+# Masked with the simulator's exact masks, their features never reach a keyframe, so the revisit
+# is still recognised from the background around them and the person seen twice proposes nothing.
+PERSON = {"texture": "person:astronaut", "width": 0.9, "bottom": 0.85, "top": 1.75, "speed": 0.0}
+PEOPLE_AT_THE_START = ((8.6, 1.1), (8.6, 2.9))
+THE_SAME_PERSON_ELSEWHERE = ((8.1, 7.2), (2.0, 0.8))
+PEOPLE_FRAMES_AFTER_THE_LAP = 90  # the revisit is at ~0.97 lap; its confirmations follow it
+
+
+@pytest.fixture(scope="module")
+def people_lap(tmp_path_factory) -> tuple[Path, int]:
+    folder = tmp_path_factory.mktemp("people_loop")
+    scene = yaml.safe_load(route_scene(folder).read_text())
+    places = PEOPLE_AT_THE_START + THE_SAME_PERSON_ELSEWHERE
+    scene["casts"]["static_people"] = {"agents": [{**PERSON, "path": [list(place)]} for place in places]}
+    path = folder / "people_route.yaml"
+    path.write_text(yaml.safe_dump(scene))
+    lap = lap_frames(path)
+    out = folder / "people_lap"
+    generate(SimRequest(out, "static_people", "tum", frames=lap + PEOPLE_FRAMES_AFTER_THE_LAP, scene=path))
+    return out, lap
+
+
+def keyframe_keypoints_on_people(dataset: Path, out: Path, run: dict) -> int:
+    """How many keypoints of the frames that became keyframes lie on a person (exact masks)."""
+    import cv2
+
+    keyframe_frames = {keyframe["frame"] for keyframe in run["keyframes"]}
+    masks = [
+        dataset / "mask" / Path(line.split()[1]).name
+        for line in (dataset / "rgb.txt").read_text().splitlines()
+        if line.strip() and line[0] != "#"
+    ]
+    on_people = 0
+    for line in (out / "features.jsonl").read_text().splitlines()[1:]:
+        record = json.loads(line)
+        if record["frame"] not in keyframe_frames:
+            continue
+        mask = cv2.imread(str(masks[record["frame"]]), cv2.IMREAD_UNCHANGED)
+        columns = np.clip(np.round(record["x"]).astype(int), 0, mask.shape[1] - 1)
+        rows = np.clip(np.round(record["y"]).astype(int), 0, mask.shape[0] - 1)
+        on_people += int(np.count_nonzero(mask[rows, columns]))
+    return on_people
+
+
+def test_a_place_revisited_with_people_standing_in_it_closes_its_loop_and_no_person_makes_one(
+    binary, people_lap, tmp_path
+):
+    dataset, lap = people_lap
+    masks = ["--set", "dynamic.enabled=true", "--set", "dynamic.source=folder"]
+    masks += ["--set", f"dynamic.mask_folder={dataset / 'mask'}"]
+    run = slam(binary, dataset, tmp_path / "out", "--sequential", "--save-features", *masks)
+    assert run["summary"]["losses"] == 0 and run["summary"]["maps"] == 1, run_summary(run)
+    # No feature on a person reached a keyframe, so none is in the database.
+    assert keyframe_keypoints_on_people(dataset, tmp_path / "out", run) == 0
+    loops = run["loops"]
+    assert loops, "the revisit of the start, with its people, closed no loop: " + run_summary(run)
+    centres = true_centres(dataset)
+    for loop in loops:
+        distance = np.linalg.norm(centres[loop["frame"]] - centres[loop["candidate_frame"]])
+        assert distance < TRUE_LOOP_DISTANCE_M, f"false loop: {loop['frame']} -> {loop['candidate_frame']}"
+    assert 0.8 * lap <= loops[0]["frame"] and loops[0]["candidate_frame"] < 0.2 * lap, run_summary(run)
+    assert ate(dataset, tmp_path / "out") < ATE_WITH_LOOPS_M, run_summary(run)
+
+
+# Perceptual aliasing, rendered: tools/stillpoint/sim/scenes/twin_rooms.yaml is two identical
+# rooms side by side; the route drives room A's first leg, crosses to room B and drives B's copy of
+# it (the same images 10 m away), then returns to its start. Measured (docs/BENCHMARKS.md, "Loop
+# closing"): with the drift check 0 false loops and the revisit closed at frame 1689 (0.033 m);
+# without it the first false loop closes at frame 711 (B's leg taken for A's, 9.8 m correction).
+TWIN_ROOMS = ROOT / "tools" / "stillpoint" / "sim" / "scenes" / "twin_rooms.yaml"
+TWIN_FRAMES_AFTER_THE_LAP = 90
+TWIN_ATE_M = 0.06
+TWIN_DIVIDER_X_M = 10.0  # room A is x < 10 m, room B x > 10 m
+NO_DRIFT_CHECK = 10.0  # loop.max_drift_ratio: any correction passes
+TWIN_CONTROL_FRAMES = 800  # the control run stops once B's leg has been driven
+
+
+@pytest.fixture(scope="module")
+def twin_rooms(tmp_path_factory) -> tuple[Path, int]:
+    lap = lap_frames(TWIN_ROOMS)
+    out = tmp_path_factory.mktemp("twin_rooms") / "twin_rooms"
+    generate(SimRequest(out, "ideal", "tum", frames=lap + TWIN_FRAMES_AFTER_THE_LAP, scene=TWIN_ROOMS))
+    return out, lap
+
+
+def test_the_twin_room_closes_no_loop_and_the_true_revisit_does(binary, twin_rooms, tmp_path):
+    dataset, lap = twin_rooms
+    centres = true_centres(dataset)
+    run = slam(binary, dataset, tmp_path / "out", "--sequential")
+    assert run["summary"]["losses"] == 0 and run["summary"]["maps"] == 1, run_summary(run)
+    false = [
+        loop
+        for loop in run["loops"]
+        if np.linalg.norm(centres[loop["frame"]] - centres[loop["candidate_frame"]]) >= TRUE_LOOP_DISTANCE_M
+    ]
+    assert not false, run_summary(run)
+    assert run["loops"] and run["loops"][0]["frame"] >= 0.9 * lap, run_summary(run)
+    assert ate(dataset, tmp_path / "out") < TWIN_ATE_M, run_summary(run)
+
+    # The control: the same images without the drift check make room B's leg a loop with room A's
+    # (so the rooms do alias, and the check is what keeps them apart).
+    control = slam(
+        binary,
+        dataset,
+        tmp_path / "control",
+        "--sequential",
+        "--max-frames",
+        str(TWIN_CONTROL_FRAMES),
+        "--set",
+        f"loop.max_drift_ratio={NO_DRIFT_CHECK}",
+    )
+    room_b_for_a = [
+        loop
+        for loop in control["loops"]
+        if centres[loop["frame"]][0] > TWIN_DIVIDER_X_M > centres[loop["candidate_frame"]][0]
+    ]
+    assert room_b_for_a, run_summary(control)
