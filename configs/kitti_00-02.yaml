@@ -29,6 +29,6 @@ dynamic:
   input_width: 320            # [px] network input; images are letterboxed into it
   input_height: 320           # [px] (yolo11n-seg-480x640-dq.onnx: 640 x 480, no padding for 640x480)
   dilation_px: 5              # [px] masks grow by this much (measured: docs/BENCHMARKS.md)
-  motion_check: off           # instances: give tracking the people the check confirms still (docs/BENCHMARKS.md, "Motion check")
+  motion_check: off           # instances: give tracking the people the check confirms still; full: also mask unlabelled movers by depth (docs/BENCHMARKS.md, "Motion check")
 place:
   vocabulary: vocabulary/stillpoint_k10L4.spvoc  # place recognition (relocalisation); ORB-SLAM's ORBvoc.txt works too

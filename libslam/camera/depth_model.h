@@ -21,6 +21,7 @@ class DepthModel {
   bool valid(double z) const { return z >= near_ && z <= far_ && z > 0.0; }
   double virtual_right(double u, double z) const { return u - bf_ / z; }
   double bf() const { return bf_; }
+  double factor() const { return factor_; }
   double near() const { return near_; }
   double far() const { return far_; }
 

@@ -30,8 +30,8 @@ const EnumNames<MaskPropagation>& enum_names(MaskPropagation) {
 }
 
 const EnumNames<MotionCheckMode>& enum_names(MotionCheckMode) {
-  static const EnumNames<MotionCheckMode> names{{MotionCheckMode::Off, "off"},
-                                                {MotionCheckMode::Instances, "instances"}};
+  static const EnumNames<MotionCheckMode> names{
+      {MotionCheckMode::Off, "off"}, {MotionCheckMode::Instances, "instances"}, {MotionCheckMode::Full, "full"}};
   return names;
 }
 

@@ -34,6 +34,7 @@ const EnumNames<MaskPropagation>& enum_names(MaskPropagation);
 enum class MotionCheckMode {
   Off,        // every masked pixel stays masked
   Instances,  // each masked region is judged moving or static from its own features (dynamic/motion_check.h)
+  Full,       // instances, and unlabelled things that move found by their depth (dynamic/mover_check.h)
 };
 const EnumNames<MotionCheckMode>& enum_names(MotionCheckMode);
 
@@ -80,6 +81,51 @@ struct MotionCheckOptions {
   void check(Issues& issues, const std::string& prefix) const;
 };
 
+// Thresholds of the depth test for unlabelled movers (dynamic/mover_check.h says what each decides).
+struct MoverCheckOptions {
+  int baseline_frames = 5;         // the current depth is compared with the depth of this many frames back
+  int long_baseline_frames = 30;   // ... and of this many (slow movers); <= baseline_frames: one baseline
+  int scale = 4;                   // depth images are compared at 1/scale of the image's resolution
+  double tolerance_m = 0.04;       // a depth is farther than expected beyond tolerance_m + tolerance_per_m2 z^2
+  double tolerance_per_m2 = 0.01;  // the depth noise's growth with the square of the depth [1/m]
+  int neighbourhood_px = 4;        // the earlier frame's nearest depth within this radius [image px]
+  int min_region_px = 600;         // smaller groups of moved pixels are noise [image px]
+  int grow_px = 64;                // a region grows over its surface up to this far [image px] ...
+  double grow_depth_m = 0.15;      // ... into depths this near the region's median depth [m]
+  double max_moved_share = 0.3;    // a baseline whose moved share is larger has poses too poor to judge
+  double min_overlap = 0.1;        // a baseline is judged only if this share of the cells is seen in both frames
+  int see_through_frames = 2;      // a map point seen through this many frames in a row leaves the map
+  int carry_margin_px = 8;   // the mask carried to the next frame (moved by the predicted rotation) grows this much
+  double max_depth_m = 6.0;  // depths beyond this are too noisy to judge [m]
+
+  template <class V>
+  void visit(V& v) {
+    v("baseline_frames", baseline_frames, Spec("compare the depth with the frame this many back").range(1, 60));
+    v("long_baseline_frames", long_baseline_frames,
+      Spec("and with the frame this many back (<= baseline_frames: not)").range(1, 300));
+    v("scale", scale, Spec("depth images are compared at 1/scale of the image's resolution").range(1, 8));
+    v("tolerance_m", tolerance_m, Spec("depth tolerance at zero depth [m]").min(0.0, true));
+    v("tolerance_per_m2", tolerance_per_m2, Spec("depth tolerance's growth with depth squared [1/m]").min(0.0));
+    v("neighbourhood_px", neighbourhood_px,
+      Spec("the earlier frame's nearest depth within this radius is compared [px]").range(0, 50));
+    v("min_region_px", min_region_px, Spec("smallest region of moved pixels kept [px]").range(1, 100000000));
+    v("grow_px", grow_px, Spec("a region grows over its surface up to this far [px]").range(0, 1000));
+    v("grow_depth_m", grow_depth_m, Spec("pixels within this of a region's median depth join it [m]").min(0.0, true));
+    v("max_moved_share", max_moved_share,
+      Spec("a baseline gives no evidence when more than this share of the compared depths moved in (poor poses)")
+          .range(0.0, 1.0));
+    v("min_overlap", min_overlap,
+      Spec("a baseline is judged only if this share of the frame's depth is seen in both frames").range(0.0, 1.0));
+    v("see_through_frames", see_through_frames,
+      Spec("a map point seen through in this many consecutive frames leaves the map").range(1, 1000));
+    v("max_depth_m", max_depth_m, Spec("depths beyond this are not judged [m]").min(0.0, true));
+    v("carry_margin_px", carry_margin_px,
+      Spec("the mover mask carried to the next frame (moved by the predicted rotation) grows this much [px]")
+          .range(0, 200));
+  }
+  void check(Issues& /*issues*/, const std::string& /*prefix*/) const {}  // no rule across fields
+};
+
 struct DynamicOptions {
   bool enabled = true;                                   // mask dynamic objects (the opt-out: false)
   MaskSource source = MaskSource::Yolo;                  // where masks come from
@@ -99,6 +145,7 @@ struct DynamicOptions {
   bool hold_late_points = false;  // async: a keyframe's new points wait for its own segmentation (off: measured mixed)
   MotionCheckMode motion_check = MotionCheckMode::Off;  // judge masked regions moving or static
   MotionCheckOptions check_options;                     // the `check` subsection
+  MoverCheckOptions mover_options;                      // the `movers` subsection (motion_check: full)
 
   template <class V>
   void visit(V& v) {
@@ -126,8 +173,10 @@ struct DynamicOptions {
            "segmentation arrives (docs/BENCHMARKS.md: better on Bonn, worse on two other cells; off)"));
     v("motion_check", motion_check,
       Spec("off: masked regions stay masked; instances: a region whose features agree with the camera's motion is "
-           "used once confirmed static (dynamic/motion_check.h)"));
+           "used once confirmed static (dynamic/motion_check.h); full: instances, and unlabelled things that move "
+           "are found by their depth and masked (dynamic/mover_check.h)"));
     v.section("check", check_options, "thresholds of the motion check");
+    v.section("movers", mover_options, "thresholds of the depth test for unlabelled movers (motion_check: full)");
   }
   void check(Issues& issues, const std::string& prefix) const;
 };

@@ -23,6 +23,19 @@ ordered_json lock_json(const LockTimes& times) {
   return {{"wait_ms", times.wait_ms}, {"hold_ms", times.hold_ms}, {"longest_hold_ms", times.longest_hold_ms}};
 }
 
+ordered_json movers_json(const std::optional<MoverRecord>& movers) {
+  if (!movers) return ordered_json();
+  return {{"moved_px", movers->moved_px},
+          {"regions", movers->regions},
+          {"masked_px", movers->masked_px},
+          {"moved_share", movers->moved_share},
+          {"dropped_features", movers->dropped_features},
+          {"erased_points", movers->erased_points},
+          {"seen_through_points", movers->seen_through_points},
+          {"keyframe_keypoints", movers->keyframe_keypoints},
+          {"ms", movers->ms}};
+}
+
 ordered_json motion_check_json(const std::optional<MotionCheckRecord>& check) {
   if (!check) return ordered_json();
   ordered_json regions = ordered_json::array();
@@ -49,6 +62,7 @@ ordered_json motion_check_json(const std::optional<MotionCheckRecord>& check) {
           {"background_found", check->background_found},
           {"background_found_long", check->background_found_long},
           {"ms", check->ms},
+          {"movers", movers_json(check->movers)},
           {"regions", regions}};
 }
 
@@ -79,6 +93,7 @@ ordered_json frame_json(const FrameRecord& r) {
             {"mask", r.mask_ms},
             {"extract", r.extract_ms},
             {"depth_masked", r.masked_depth_ms},
+            {"depth_movers", r.mover_depth_ms},
             {"depth", r.depth_ms},
             {"track", r.track_ms},
             {"track_motion", r.motion_ms},

@@ -45,6 +45,19 @@ struct RegionRecord {
   std::size_t features = 0, projected = 0, found = 0, projected_long = 0, found_long = 0;
 };
 
+// The depth test for unlabelled movers of one frame (dynamic.motion_check: full).
+struct MoverRecord {
+  std::size_t moved_px = 0;             // pixels that moved in (before cleaning and growing)
+  std::size_t regions = 0;              // groups of them kept
+  std::size_t masked_px = 0;            // pixels of the mover mask
+  std::vector<double> moved_share;      // per baseline compared: the share of the cells that moved in
+  std::size_t dropped_features = 0;     // this frame's features inside the previous frame's mover mask
+  std::size_t erased_points = 0;        // map points this frame tracked on a mover, erased
+  std::size_t seen_through_points = 0;  // map points seen through (free space now), erased
+  std::size_t keyframe_keypoints = 0;   // keypoints of a keyframe made from this frame marked dynamic
+  double ms = 0.0;
+};
+
 // The motion check of one frame (null in run.json when the check is off).
 struct MotionCheckRecord {
   std::vector<RegionRecord> regions;
@@ -52,6 +65,7 @@ struct MotionCheckRecord {
   std::size_t culled_points = 0;                               // map points erased because their region turned moving
   double background_found = 0.0, background_found_long = 0.0;  // the background's found share (the yardstick)
   double ms = 0.0;
+  std::optional<MoverRecord> movers;  // motion_check: full
 };
 
 struct FrameRecord {
@@ -71,6 +85,7 @@ struct FrameRecord {
   double segment_ms = 0;  // the segmentation that arrived at this frame (its own frame's when sync)
   double mask_ms = 0, extract_ms = 0, depth_ms = 0, track_ms = 0, map_ms = 0, total_ms = 0;
   double masked_depth_ms = 0;  // the depth of the motion check's features inside the mask
+  double mover_depth_ms = 0;   // motion_check: full: the depth image at 1/scale (stereo: block matching)
   // Inside track_ms: motion-model search, reference fallback, local-map search, pose optimisations,
   // map update (under the exclusive lock); the map locks' wait and hold times; the local map's size.
   double motion_ms = 0, reference_ms = 0, local_map_ms = 0, optimise_ms = 0, update_ms = 0;

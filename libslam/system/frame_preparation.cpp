@@ -1,6 +1,10 @@
 #include "system/frame_preparation.h"
 
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "core/stopwatch.h"
+#include "dynamic/mover_check.h"
 #include "feature/grey_image.h"
 
 namespace sp {
@@ -12,6 +16,36 @@ StereoMatchOptions stereo_options(const CameraOptions& camera) {
   options.min_depth = camera.depth_near;
   options.max_depth = camera.depth_far;
   return options;
+}
+
+// Block matching of a rectified pair, at half resolution (coarser loses too much disparity), then
+// sampled at 1/scale: depth [m], 0 where it found no match.
+cv::Mat stereo_depth(const cv::Mat& left, const cv::Mat& right, double bf, int scale, double near, double far) {
+  constexpr int kBlock = 9;           // block side [px at the matching scale]
+  constexpr int kDisparityStep = 16;  // StereoBM: disparities in multiples of 16, values in 1/16 px
+  const int match_scale = std::min(kMoverStereoScale, scale);
+  cv::Mat small_left, small_right, disparity;
+  cv::resize(left, small_left, cv::Size(left.cols / match_scale, left.rows / match_scale), 0, 0, cv::INTER_AREA);
+  cv::resize(right, small_right, small_left.size(), 0, 0, cv::INTER_AREA);
+  const double bf_small = bf / match_scale;
+  const int wanted = static_cast<int>(std::ceil(bf_small / near));
+  const int widest = (small_left.cols / 2 / kDisparityStep) * kDisparityStep;  // keep half the image matchable
+  const int disparities =
+      std::max(kDisparityStep, std::min(widest, (wanted + kDisparityStep - 1) / kDisparityStep * kDisparityStep));
+  cv::Ptr<cv::StereoBM> matcher = cv::StereoBM::create(disparities, kBlock);
+  matcher->compute(small_left, small_right, disparity);
+  cv::Mat sampled;  // at 1/scale (any scale: nearest sample of the matching scale's disparity)
+  cv::resize(disparity, sampled, cv::Size(left.cols / scale, left.rows / scale), 0, 0, cv::INTER_NEAREST);
+  cv::Mat depth(sampled.size(), CV_32F, cv::Scalar(0));
+  for (int v = 0; v < depth.rows; ++v) {
+    for (int u = 0; u < depth.cols; ++u) {
+      const double d = sampled.at<short>(v, u) / static_cast<double>(kDisparityStep);
+      if (d <= 0.0) continue;
+      const double z = bf_small / d;
+      if (z >= near && z <= far) depth.at<float>(v, u) = static_cast<float>(z);
+    }
+  }
+  return depth;
 }
 
 }  // namespace
@@ -28,6 +62,7 @@ FramePreparation::FramePreparation(const SlamConfig& config, const RunGeometry& 
       depth_model_(DepthModel::from_rgbd(config.camera)),
       hold_late_points_(config.dynamic.hold_late_points),
       motion_check_(config.dynamic.motion_check != MotionCheckMode::Off) {
+  if (masker && config.dynamic.motion_check == MotionCheckMode::Full) movers_ = config.dynamic.mover_options;
   if (geometry.rig) stereo_matcher_.emplace(stereo_options(config.camera), geometry.model.bf, extractor.scales());
 }
 
@@ -75,6 +110,15 @@ FeatureSet FramePreparation::extract(const cv::Mat& grey, const ExclusionMask& e
   return std::move(outside);
 }
 
+cv::Mat FramePreparation::mover_depth(const Frame& frame, const cv::Mat& left, const cv::Mat& right) const {
+  if (geometry_.rig) {
+    return stereo_depth(left, right, geometry_.model.bf, movers_->scale, depth_model_.near(), depth_model_.far());
+  }
+  if (frame.depth.empty()) return {};
+  return MoverCheck::scaled_depth(frame.depth, depth_model_.factor(), movers_->scale, depth_model_.near(),
+                                  depth_model_.far());
+}
+
 PreparedFrame FramePreparation::process(const Frame& frame) const {
   PreparedFrame out;
   FrameRecord& record = out.record;
@@ -101,6 +145,11 @@ PreparedFrame FramePreparation::process(const Frame& frame) const {
     const Stopwatch masked_time;
     out.masked_depth = depth_of(out.masked_features, frame, right_features);
     record.masked_depth_ms = masked_time.milliseconds();
+  }
+  if (movers_) {
+    const Stopwatch mover_time;
+    out.mover_depth = mover_depth(frame, left, right);
+    record.mover_depth_ms = mover_time.milliseconds();
   }
   record.features = tracking.features.size();
   record.masked_corners = tracking.features.masked_out;

@@ -32,7 +32,14 @@ struct PreparedFrame {
   FeatureSet masked_features;
   DepthMeasurements masked_depth;
   std::vector<Instance> instances;
+  // dynamic.motion_check: full: the frame's depth [m] at 1/dynamic.movers.scale (CV_32F, 0 = none):
+  // the RGB-D image, or block matching of the rectified stereo pair (dynamic/mover_check.h).
+  cv::Mat mover_depth;
 };
+
+// Stereo depth for the mover check is matched at half resolution; its disparity error there [px].
+constexpr int kMoverStereoScale = 2;
+constexpr double kMoverStereoDisparityErrorPx = 1.0;
 
 class FramePreparation {
  public:
@@ -46,6 +53,7 @@ class FramePreparation {
   void mask(const Frame& frame, const cv::Mat& grey, PreparedFrame& out, ExclusionMask& mask) const;
   DepthMeasurements depth_of(const FeatureSet& features, const Frame& frame, const FeatureSet& right) const;
   FeatureSet extract(const cv::Mat& grey, const ExclusionMask& exclusion, PreparedFrame& out) const;
+  cv::Mat mover_depth(const Frame& frame, const cv::Mat& left, const cv::Mat& right) const;
 
   const RunGeometry& geometry_;
   const OrbExtractor& extractor_;
@@ -55,8 +63,9 @@ class FramePreparation {
   std::filesystem::path mask_folder_;
   DepthModel depth_model_;
   std::optional<StereoMatcher> stereo_matcher_;
-  bool hold_late_points_;  // dynamic.hold_late_points
-  bool motion_check_;      // dynamic.motion_check is not off
+  bool hold_late_points_;                    // dynamic.hold_late_points
+  bool motion_check_;                        // dynamic.motion_check is not off
+  std::optional<MoverCheckOptions> movers_;  // dynamic.motion_check: full
 };
 
 }  // namespace sp

@@ -5,6 +5,8 @@
 #include <mutex>
 #include <shared_mutex>
 
+#include <opencv2/imgproc.hpp>
+
 #include "core/stopwatch.h"
 
 namespace sp {
@@ -18,6 +20,13 @@ TrackingStage::TrackingStage(const SlamConfig& config, const RunGeometry& geomet
       masker_(masker) {
   if (masker && config.dynamic.motion_check != MotionCheckMode::Off) {
     check_.emplace(config.dynamic.check_options, geometry.camera, geometry.model.bf, config.dynamic.dilation_px);
+  }
+  if (masker && config.dynamic.motion_check == MotionCheckMode::Full) {
+    // Stereo depth errs by z^2 / bf per pixel of disparity (at the matching scale).
+    const double stereo_noise =
+        geometry.rig ? kMoverStereoDisparityErrorPx * kMoverStereoScale / geometry.model.bf : 0.0;
+    movers_.emplace(config.dynamic.mover_options, geometry.camera, stereo_noise);
+    carry_margin_px_ = config.dynamic.mover_options.carry_margin_px;
   }
 }
 
@@ -42,7 +51,113 @@ void append_features(const FeatureSet& from, const DepthMeasurements& from_depth
   to.descriptors = descriptors;
 }
 
+bool on_mask(const cv::Mat& mask, const cv::Point2f& pixel) {
+  const cv::Point p(cvRound(pixel.x), cvRound(pixel.y));
+  return p.x >= 0 && p.y >= 0 && p.x < mask.cols && p.y < mask.rows && mask.at<unsigned char>(p) != 0;
+}
+
 }  // namespace
+
+// Moved by the camera's predicted rotation since its frame (the mask propagator's prior) and grown
+// by the margin (the translation's parallax and the movers' own motion).
+cv::Mat TrackingStage::carried_to(std::size_t frame) const {
+  cv::Mat carried = carried_movers_;
+  if (const CameraPrior H = poses_.rotation_homography(carried_frame_, frame)) {
+    cv::warpPerspective(carried_movers_, carried, cv::Mat(*H), carried_movers_.size(), cv::INTER_NEAREST);
+  }
+  if (carry_margin_px_ > 0) {
+    const int side = 2 * carry_margin_px_ + 1;
+    cv::dilate(carried, carried, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(side, side)));
+  }
+  return carried;
+}
+
+std::size_t TrackingStage::drop_mover_features(TrackingFrame& frame) const {
+  if (carried_movers_.empty()) return 0;
+  const cv::Mat carried = carried_to(frame.index);
+  std::vector<std::size_t> kept;
+  for (std::size_t i = 0; i < frame.features.size(); ++i) {
+    if (!on_mask(carried, frame.features.keypoints[i].pt)) kept.push_back(i);
+  }
+  const std::size_t dropped = frame.features.size() - kept.size();
+  if (dropped == 0) return 0;
+  FeatureSet features;
+  features.masked_out = frame.features.masked_out;
+  features.pyramid = frame.features.pyramid;
+  features.descriptors.create(0, OrbExtractor::kDescriptorBytes, CV_8UC1);
+  DepthMeasurements depth;
+  append_features(frame.features, frame.depth, kept, features, depth);
+  frame.features = std::move(features);
+  frame.depth = std::move(depth);
+  return dropped;
+}
+
+std::size_t TrackingStage::erase_points(std::size_t map_index, const std::vector<Id>& points) {
+  if (points.empty()) return 0;
+  Map& map = atlas_.map(map_index);
+  std::unique_lock lock(map.mutex());
+  std::size_t erased = 0;
+  for (Id id : points) {
+    if (!map.point(id)) continue;
+    map.erase_point(id);
+    ++erased;
+  }
+  return erased;
+}
+
+std::vector<PointInView> TrackingStage::points_in_view(const TrackResult& result) const {
+  const Map& map = atlas_.map(result.map);
+  std::shared_lock lock(map.mutex());
+  std::vector<PointInView> points;
+  points.reserve(result.local_points.size());
+  std::set<Id> tracked(result.matched.begin(), result.matched.end());
+  for (Id id : result.local_points) {
+    const MapPoint* point = map.point(id);
+    if (!point || tracked.count(id)) continue;  // a point tracked in this frame is seen, not seen through
+    points.push_back({static_cast<long long>(id), result.T_cw * point->position});
+  }
+  return points;
+}
+
+MoverRecord TrackingStage::check_movers(const PreparedFrame& frame, const std::vector<cv::KeyPoint>& keypoints,
+                                        const TrackResult& result) {
+  MoverRecord record;
+  if (result.state != TrackingState::Ok) {
+    movers_->reset();
+    carried_movers_.release();
+    return record;
+  }
+  const std::uint64_t corrections = atlas_.map(result.map).corrections();
+  if (result.map != movers_map_ || corrections != movers_corrections_) {
+    movers_->reset();  // the remembered poses are in another map, or in this one before it moved
+    movers_map_ = result.map;
+    movers_corrections_ = corrections;
+  }
+  const MoverMask movers = movers_->detect(frame.record.index, result.T_cw, frame.mover_depth, frame.mask);
+  record.moved_px = movers.moved_px;
+  record.regions = movers.regions;
+  record.masked_px = movers.masked_px;
+  record.moved_share = movers.moved_share;
+  carried_movers_ = movers.mask;
+  carried_frame_ = frame.record.index;
+  std::vector<Id> on_movers;
+  std::vector<int> keyframe_keypoints;
+  for (std::size_t i = 0; i < keypoints.size() && !movers.mask.empty(); ++i) {
+    if (!on_mask(movers.mask, keypoints[i].pt)) continue;
+    if (i < result.matched.size() && result.matched[i] != kNoId) on_movers.push_back(result.matched[i]);
+    keyframe_keypoints.push_back(static_cast<int>(i));
+  }
+  if (result.new_keyframe != kNoId && !keyframe_keypoints.empty()) {
+    Map& map = atlas_.map(result.map);
+    std::unique_lock lock(map.mutex());
+    map.mark_keypoints_dynamic(result.new_keyframe, keyframe_keypoints);
+    record.keyframe_keypoints = keyframe_keypoints.size();
+  }
+  record.erased_points = erase_points(result.map, on_movers);
+  const std::vector<long long> through = movers_->seen_through(points_in_view(result));
+  record.seen_through_points = erase_points(result.map, std::vector<Id>(through.begin(), through.end()));
+  return record;
+}
 
 std::vector<int> TrackingStage::use_static_regions(PreparedFrame& frame) {
   const bool own = frame.record.mask_frame == static_cast<long>(frame.tracking.index);
@@ -176,6 +291,7 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
   const Timestamp stamp = frame.tracking.stamp;
   frame.tracking.mapping_queue = mapping_queue;
   const bool frame_mask_pending = frame.tracking.mask_pending;
+  const std::size_t dropped_on_movers = movers_ ? drop_mover_features(frame.tracking) : 0;
   const std::size_t background = frame.tracking.features.size();
   // The check's yardstick: the features outside the mask (copies of the headers; appending
   // replaces the frame's descriptor matrix, it does not write into this one).
@@ -189,11 +305,20 @@ TrackedFrame TrackingStage::process(PreparedFrame frame, std::size_t mapping_que
     out.view->keypoints = frame.tracking.features.keypoints;
     out.view->mask = frame.mask;
   }
+  const std::vector<cv::KeyPoint> keypoints = movers_ ? frame.tracking.features.keypoints : std::vector<cv::KeyPoint>{};
   const Stopwatch time;
   const TrackResult result = tracker_.track(std::move(frame.tracking), atlas_);
   record.track_ms = time.milliseconds();
   if (check_) {
     record.motion_check = finish_check(frame, result, {background_features, background_depth}, used_regions);
+  }
+  if (movers_ && record.motion_check) {
+    const Stopwatch mover_time;
+    MoverRecord movers = check_movers(frame, keypoints, result);
+    movers.dropped_features = dropped_on_movers;
+    movers.ms = mover_time.milliseconds();
+    record.motion_check->ms += movers.ms;
+    record.motion_check->movers = movers;
   }
   record_times(result.times, record);
   if (result.new_map) ++losses_;

@@ -12,6 +12,7 @@
 
 #include "dynamic/dynamic_masker.h"
 #include "dynamic/motion_check.h"
+#include "dynamic/mover_check.h"
 #include "dynamic/pose_history.h"
 #include "io/frame_view.h"
 #include "system/frame_preparation.h"
@@ -73,6 +74,15 @@ class TrackingStage {
   };
   MotionCheckRecord finish_check(const PreparedFrame& frame, const TrackResult& result, const Background& background,
                                  const std::vector<int>& used_regions);
+  // motion_check: full. Before tracking: the frame's features on the last tracked frame's movers
+  // are dropped (returns how many). After it: the frame's movers; the points it tracked on them
+  // and the points it sees through leave the map, and so do a keyframe's keypoints on them.
+  std::size_t drop_mover_features(TrackingFrame& frame) const;
+  cv::Mat carried_to(std::size_t frame) const;  // the carried mover mask in that frame's image
+  MoverRecord check_movers(const PreparedFrame& frame, const std::vector<cv::KeyPoint>& keypoints,
+                           const TrackResult& result);
+  std::size_t erase_points(std::size_t map_index, const std::vector<Id>& points);
+  std::vector<PointInView> points_in_view(const TrackResult& result) const;
   void release_awaiting(const PreparedFrame& frame);
   void place(const TrackResult& result, const Timestamp& stamp);
   void complete_view(const TrackResult& result, FrameView& view);
@@ -84,6 +94,12 @@ class TrackingStage {
   PoseHistory& poses_;
   DynamicMasker* masker_;
   std::optional<InstanceMotionCheck> check_;  // dynamic.motion_check is not off
+  std::optional<MoverCheck> movers_;          // dynamic.motion_check: full
+  cv::Mat carried_movers_;                    // the last tracked frame's mover mask
+  std::size_t carried_frame_ = 0;             // and that frame
+  int carry_margin_px_ = 0;                   // dynamic.movers.carry_margin_px
+  std::size_t movers_map_ = 0;                // the map (and its correction count) the check's
+  std::uint64_t movers_corrections_ = 0;      // remembered poses are in
   struct KeyframeOfFrame {
     std::size_t map = 0;
     Id keyframe = kNoId;

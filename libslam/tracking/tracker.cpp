@@ -405,6 +405,7 @@ void Tracker::accept(TrackingFrame& frame, Map& map, SE3 T_cw, const std::vector
   result.T_cw = T_cw;
   result.reference = reference_;
   result.matched = matched;
+  result.local_points = local;
 }
 
 // Relocalisation in each of `maps` in turn; the first success makes its map the active one and

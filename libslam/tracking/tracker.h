@@ -62,7 +62,8 @@ struct TrackResult {
   std::optional<std::size_t> returned_from;  // relocalised into another map: the map it left
   std::size_t matches = 0;
   std::size_t inliers = 0;
-  std::vector<Id> matched;  // when Ok: per keypoint, the map point it tracked (kNoId: none)
+  std::vector<Id> matched;       // when Ok: per keypoint, the map point it tracked (kNoId: none)
+  std::vector<Id> local_points;  // when Ok: the local map's points the frame was searched against
   RelocalisationAttempt relocalisation;
   TrackTimes times;
 };

@@ -51,6 +51,8 @@ stillpoint_add_test(dynamic async_test SOURCES dynamic/async_test.cpp
   DEPS stillpoint::dynamic stillpoint_test_support opencv_imgproc)
 stillpoint_add_test(dynamic motion_check_test SOURCES dynamic/motion_check_test.cpp
   DEPS stillpoint::dynamic opencv_imgproc)
+stillpoint_add_test(dynamic mover_check_test SOURCES dynamic/mover_check_test.cpp
+  DEPS stillpoint::dynamic opencv_imgproc)
 stillpoint_add_test(loop loop_test SOURCES loop/loop_test.cpp DEPS stillpoint::loop stillpoint_test_support)
 stillpoint_add_test(loop loop_closing_test SOURCES loop/loop_closing_test.cpp DEPS stillpoint::loop stillpoint_test_support)
 stillpoint_add_test(loop loop_detector_test SOURCES loop/loop_detector_test.cpp DEPS stillpoint::loop stillpoint_test_support)
