@@ -54,6 +54,10 @@ struct MotionCheckOptions {
   int max_descriptor_distance = 50;  // Hamming distance of a feature seen again
   double min_track_overlap = 0.3;    // IoU for a region to continue a region of the previous frame
   int min_region_px = 64;            // smaller regions are not judged (they stay masked)
+  // A used region fewer of whose tracked matches than this share agree with the pose of the
+  // features outside the mask alone is moving from that frame on, without waiting for evidence
+  // (0: never): a person who starts to walk pulls the pose along before projection shows it.
+  double min_agreeing_share = 0.5;
 
   template <class V>
   void visit(V& v) {
@@ -77,6 +81,8 @@ struct MotionCheckOptions {
     v("min_track_overlap", min_track_overlap,
       Spec("IoU for a region to continue the previous frame's").range(0.0, 1.0));
     v("min_region_px", min_region_px, Spec("smallest region judged [px]").range(1, 100000000));
+    v("min_agreeing_share", min_agreeing_share,
+      Spec("share of a used region's matches that must agree with the background's pose (0: no test)").range(0.0, 1.0));
   }
   void check(Issues& issues, const std::string& prefix) const;
 };

@@ -349,10 +349,11 @@ void InstanceMotionCheck::judge(Evidence evidence, Track& track, RegionJudgement
     ++track.static_streak;
     track.moving_streak = 0;
     if (track.static_streak >= options_.confirm_frames) track.state = RegionState::Static;
-  } else if (evidence == Evidence::Moving) {
+  } else if (evidence == Evidence::Moving || evidence == Evidence::Contradicted) {
     ++track.moving_streak;
     track.static_streak = 0;
-    if (track.state != RegionState::Static || track.moving_streak >= options_.moving_frames) {
+    if (track.state != RegionState::Static || track.moving_streak >= options_.moving_frames ||
+        evidence == Evidence::Contradicted) {
       if (track.state == RegionState::Static) {
         outcome.cull.insert(outcome.cull.end(), track.attached.begin(), track.attached.end());
         track.attached.clear();
@@ -365,7 +366,8 @@ void InstanceMotionCheck::judge(Evidence evidence, Track& track, RegionJudgement
 
 CheckOutcome InstanceMotionCheck::finish(const std::optional<SE3>& T_cw, const FeatureSet& features,
                                          const DepthMeasurements& depth, const FeatureSet& background,
-                                         const DepthMeasurements& background_depth) {
+                                         const DepthMeasurements& background_depth,
+                                         const std::vector<int>& contradicted) {
   const Stopwatch time;
   CheckOutcome outcome;
   outcome.regions.resize(regions_.size());
@@ -396,7 +398,9 @@ CheckOutcome InstanceMotionCheck::finish(const std::optional<SE3>& T_cw, const F
     judgement.found = recent[r].found;
     judgement.projected_long = long_ago[r].projected;
     judgement.found_long = long_ago[r].found;
-    judge(evidence(recent[r], recent.back(), long_ago[r], long_ago.back()), track, judgement, outcome);
+    const bool against_tracking = std::count(contradicted.begin(), contradicted.end(), static_cast<int>(r)) > 0;
+    judge(against_tracking ? Evidence::Contradicted : evidence(recent[r], recent.back(), long_ago[r], long_ago.back()),
+          track, judgement, outcome);
   }
   if (T_cw) remember(T_cw->inverse(), features, depth, region_of, background, background_depth);
   outcome.milliseconds = begin_ms_ + time.milliseconds();

@@ -41,6 +41,13 @@
 // Hysteresis: a region is used only after confirm_frames consecutive static frames; a used region
 // is masked again after moving_frames consecutive moving frames (a never-used region at once); a
 // frame without evidence changes nothing. Until confirmed, a region stays masked.
+//
+// Used regions are also tested by tracking itself, in the frame that uses them: their matches must
+// agree with the pose the features outside the mask give alone (min_agreeing_share). Projection
+// judges a region with the frame's final pose, and a person who starts to walk while used pulls
+// that pose along (a third of the inliers were on them in the pushed_object scenario): their points
+// then seem found where a still point would be, and the switch to moving came 3 to 9 frames late,
+// each frame 0.5 deg off. A contradicted region is moving at once.
 #include <cstdint>
 #include <deque>
 #include <optional>
@@ -127,9 +134,12 @@ class InstanceMotionCheck {
   void attach(int region, KeyframeKeypoints keypoints);
   // After tracking: the frame's pose (nullopt: not tracked), the features extracted inside its mask
   // and those outside it (the background's agreement is the yardstick), with their depth.
-  // Updates the regions' states.
+  // `contradicted`: used regions whose matches tracking found to disagree with the background's
+  // pose (Tracker::drop_contradicted): moving at once, their keypoints culled. Updates the regions'
+  // states.
   CheckOutcome finish(const std::optional<SE3>& T_cw, const FeatureSet& features, const DepthMeasurements& depth,
-                      const FeatureSet& background, const DepthMeasurements& background_depth);
+                      const FeatureSet& background, const DepthMeasurements& background_depth,
+                      const std::vector<int>& contradicted = {});
 
  private:
   struct Track {
@@ -155,7 +165,7 @@ class InstanceMotionCheck {
     double share() const { return projected ? static_cast<double>(found) / static_cast<double>(projected) : 0.0; }
   };
   struct Current;  // this frame's features, gridded for the search by projection
-  enum class Evidence { None, Static, Moving };
+  enum class Evidence { None, Static, Moving, Contradicted };
   void continue_tracks();
   const Past* reference(int frames_back) const;  // the newest remembered frame at least that far back
   bool found(const Observed& point, const SE3& T_cw, const Current& current, bool& projected) const;

@@ -20,6 +20,7 @@ TrackingStage::TrackingStage(const SlamConfig& config, const RunGeometry& geomet
       masker_(masker) {
   if (masker && config.dynamic.motion_check != MotionCheckMode::Off) {
     check_.emplace(config.dynamic.check_options, geometry.camera, geometry.model.bf, config.dynamic.dilation_px);
+    min_agreeing_share_ = config.dynamic.check_options.min_agreeing_share;
   }
   if (masker && config.dynamic.motion_check == MotionCheckMode::Full) {
     // Stereo depth errs by z^2 / bf per pixel of disparity (at the matching scale).
@@ -171,7 +172,13 @@ std::vector<int> TrackingStage::use_static_regions(PreparedFrame& frame) {
     rows.push_back(i);
     used_regions.push_back(region);
   }
+  const std::size_t ordinary = frame.tracking.features.size();
   append_features(masked, frame.masked_depth, rows, frame.tracking.features, frame.tracking.depth);
+  if (!used_regions.empty()) {
+    frame.tracking.provisional.assign(ordinary, -1);
+    frame.tracking.provisional.insert(frame.tracking.provisional.end(), used_regions.begin(), used_regions.end());
+    frame.tracking.provisional_min_agreeing = min_agreeing_share_;
+  }
   return used_regions;
 }
 
@@ -187,8 +194,8 @@ MotionCheckRecord TrackingStage::finish_check(const PreparedFrame& frame, const 
     }
   }
   const std::optional<SE3> pose = result.state == TrackingState::Ok ? std::optional<SE3>(result.T_cw) : std::nullopt;
-  const CheckOutcome outcome =
-      check_->finish(pose, frame.masked_features, frame.masked_depth, background.features, background.depth);
+  const CheckOutcome outcome = check_->finish(pose, frame.masked_features, frame.masked_depth, background.features,
+                                              background.depth, result.contradicted);
   MotionCheckRecord record;
   record.used_features = used_regions.size();
   record.ms = outcome.milliseconds;

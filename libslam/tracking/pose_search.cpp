@@ -69,6 +69,19 @@ std::size_t PoseSearch::match_by_projection(const TrackingFrame& frame, const st
   return added;
 }
 
+bool PoseSearch::agrees(const TrackingFrame& frame, std::size_t i, const Eigen::Vector3d& X_w, const SE3& T_cw) const {
+  const Eigen::Vector3d p = T_cw * X_w;
+  if (p.z() <= 0.0) return false;
+  const bool stereo = frame.depth.has(i);
+  double predicted[3];
+  project(model_, p, stereo ? 3 : 2, predicted, nullptr);
+  const Eigen::Vector2d& uv = frame.features.undistorted[i];
+  double error = (predicted[0] - uv.x()) * (predicted[0] - uv.x()) + (predicted[1] - uv.y()) * (predicted[1] - uv.y());
+  if (stereo) error += (predicted[2] - frame.depth.right_u[i]) * (predicted[2] - frame.depth.right_u[i]);
+  const double sigma = scales_[static_cast<std::size_t>(frame.features.keypoints[i].octave)];
+  return error / (sigma * sigma) <= (stereo ? kChi2Stereo95 : kChi2Mono95);
+}
+
 std::size_t PoseSearch::optimize(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
                                  const PosePrior* prior) const {
   std::vector<PoseObservation> observations;

@@ -31,6 +31,10 @@ class PoseSearch {
   std::size_t optimize(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
                        const PosePrior* prior = nullptr) const;
 
+  // Whether keypoint i of the frame, seen at T_cw, agrees with the point at X_w: its squared
+  // reprojection error within the chi-square 95 % gate optimisation uses (3 dof with depth).
+  bool agrees(const TrackingFrame& frame, std::size_t i, const Eigen::Vector3d& X_w, const SE3& T_cw) const;
+
   const std::vector<double>& scales() const { return scales_; }
   const PinholeCamera& camera() const { return camera_; }
 

@@ -325,6 +325,45 @@ std::size_t Tracker::optimise(const TrackingFrame& frame, const Map& map, SE3& T
   return inliers;
 }
 
+std::size_t Tracker::drop_contradicted(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
+                                       TrackResult& result) const {
+  const std::vector<int>& region = frame.provisional;
+  const auto given_back = [&](std::size_t i) { return i < region.size() && region[i] >= 0; };
+  std::vector<Id> ordinary = matched;
+  bool any = false;
+  for (std::size_t i = 0; i < ordinary.size(); ++i) {
+    if (given_back(i) && ordinary[i] != kNoId) {
+      ordinary[i] = kNoId;
+      any = true;
+    }
+  }
+  if (!any) return result.inliers;
+  SE3 T_ordinary = T_cw;
+  if (optimise(frame, map, T_ordinary, ordinary, result.times) < static_cast<std::size_t>(options_.min_inliers)) {
+    return result.inliers;
+  }
+  std::map<int, std::pair<std::size_t, std::size_t>> agreeing;  // region -> (agreeing, matches)
+  for (std::size_t i = 0; i < matched.size(); ++i) {
+    const MapPoint* p = given_back(i) && matched[i] != kNoId ? map.point(matched[i]) : nullptr;
+    if (!p) continue;
+    auto& [agree, total] = agreeing[region[i]];
+    agree += search_.agrees(frame, i, p->position, T_ordinary) ? 1 : 0;
+    ++total;
+  }
+  for (const auto& [r, counts] : agreeing) {
+    const double share = static_cast<double>(counts.first) / static_cast<double>(counts.second);
+    if (share < frame.provisional_min_agreeing) result.contradicted.push_back(r);
+  }
+  if (result.contradicted.empty()) return result.inliers;
+  T_cw = T_ordinary;
+  for (std::size_t i = 0; i < matched.size(); ++i) {
+    if (given_back(i) && std::count(result.contradicted.begin(), result.contradicted.end(), region[i])) {
+      matched[i] = kNoId;
+    }
+  }
+  return optimise(frame, map, T_cw, matched, result.times);
+}
+
 // Under the map's shared lock: the local map's points projected with the estimate, matched, and
 // the pose optimised again. `local` gets the local map's points, result.matches the matches.
 std::size_t Tracker::refine_with_local_map(const TrackingFrame& frame, const Map& map, SE3& T_cw,
@@ -530,6 +569,9 @@ TrackResult Tracker::track(TrackingFrame frame, Atlas& atlas) {
     bool prior_used = false;
     if (initial_pose(frame, map, T_cw, matched, result.times, prior ? &*prior : nullptr, &prior_used) > 0) {
       result.inliers = refine_with_local_map(frame, map, T_cw, matched, local, result, prior_used ? &*prior : nullptr);
+      if (result.inliers >= static_cast<std::size_t>(options_.min_inliers)) {
+        result.inliers = drop_contradicted(frame, map, T_cw, matched, result);
+      }
     }
     anchor = anchor_of(map);
   }

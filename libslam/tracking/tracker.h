@@ -62,8 +62,9 @@ struct TrackResult {
   std::optional<std::size_t> returned_from;  // relocalised into another map: the map it left
   std::size_t matches = 0;
   std::size_t inliers = 0;
-  std::vector<Id> matched;       // when Ok: per keypoint, the map point it tracked (kNoId: none)
-  std::vector<Id> local_points;  // when Ok: the local map's points the frame was searched against
+  std::vector<Id> matched;        // when Ok: per keypoint, the map point it tracked (kNoId: none)
+  std::vector<Id> local_points;   // when Ok: the local map's points the frame was searched against
+  std::vector<int> contradicted;  // regions of TrackingFrame::provisional whose matches disagreed (dropped)
   RelocalisationAttempt relocalisation;
   TrackTimes times;
 };
@@ -120,6 +121,12 @@ class Tracker {
                                     std::vector<Id>& local, TrackResult& result, const PosePrior* prior) const;
   std::size_t optimise(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
                        TrackTimes& times, const PosePrior* prior = nullptr) const;
+  // The given-back regions (TrackingFrame::provisional) against the pose of the ordinary matches
+  // alone: a region too few of whose matches agree with it is dropped and the pose optimised
+  // again without it (result.contradicted names them; result.inliers is updated). Without enough
+  // ordinary inliers to judge by (tracking.min_inliers), nothing changes. Returns the inliers.
+  std::size_t drop_contradicted(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
+                                TrackResult& result) const;
   // The constant-velocity prediction as a pose prior (tracking.motion_prior_*), when there is a
   // velocity from the frame just before and the prior is on.
   std::optional<PosePrior> motion_prior(Timestamp stamp) const;

@@ -20,6 +20,13 @@ struct TrackingFrame {
   // is on: people may have moved past the mask, so a keyframe made from it keeps its new points
   // out of tracking until its own segmentation arrives (KeyFrame::awaiting_mask).
   bool mask_pending = false;
+  // Features the motion check gave back from masked regions it judged still
+  // (dynamic/motion_check.h): per keypoint, the region it came from, -1 for an ordinary feature
+  // (empty: none given back). Such a region's matches must agree with the pose the ordinary
+  // features give alone; a region fewer than `provisional_min_agreeing` of whose matches agree has
+  // started to move, and its matches leave the frame (Tracker::drop_contradicted).
+  std::vector<int> provisional;
+  double provisional_min_agreeing = 0.5;
   // Filled by Tracker when a keyframe or a relocalisation needs them (empty until then).
   BowVector bow;
   FeatureVector words;

@@ -36,6 +36,11 @@ PLACE_MARGIN_M = 0.05
 # (0.008 m: the issue's 1.2x is not met, 1.7x; docs/BENCHMARKS.md says why).
 BETTER_THAN_PEOPLE_ALONE = 0.6
 IDEAL_RATIO_BOUND = 2.5
+# A person the check gave to tracking who starts to walk is masked again within this many frames:
+# tracking contradicts their matches in the first frame they move (dynamic.check.min_agreeing_share).
+# Measured: the box carrier (frame 180) 1 frame, 4 without that test; the pusher (frame 60, 30
+# features, small in view) 3 frames, by projection's evidence.
+RESTART_LATENCY_FRAMES = 3
 FULL = ["--set", "dynamic.motion_check=full"]
 
 
@@ -148,6 +153,31 @@ def test_no_map_point_is_left_where_the_box_stood_once_it_left(binary, pushed, t
 
     assert left_there("people") > 0  # the box's points stay without the check (so the test can fail)
     assert left_there("full") == 0
+
+
+def regions_of(frame: dict, person: dict) -> list[dict]:
+    """The motion check's regions of a frame that show the person (their folder-mask id)."""
+    return [r for r in frame["motion_check"]["regions"] if r["label"] == f"mask {person['id']}"]
+
+
+def test_a_used_person_who_starts_walking_is_masked_again_at_once(pushed, runs):
+    instances = json.loads((pushed / "instances.json").read_text())["instances"]
+    frames = json.loads((runs["full"] / "run.json").read_text())["frames"]
+    checked = 0
+    for person in (i for i in instances if i["class"] == "person"):
+        moving = person["moving"]
+        for start in (f for f in range(1, len(moving)) if moving[f] and not moving[f - 1]):
+            before = regions_of(frames[start - 1], person)
+            if not before or not before[0]["used"]:
+                continue
+            checked += 1
+            turned = next(
+                f
+                for f in range(start, len(frames))
+                if all(r["state"] == "moving" for r in regions_of(frames[f], person))
+            )
+            assert turned - start <= RESTART_LATENCY_FRAMES, (person["id"], start, turned)
+    assert checked > 0  # the scenario has a person standing long enough to be used, who then walks
 
 
 def test_the_check_beats_masking_the_people_alone(binary, pushed, runs, tmp_path_factory):

@@ -139,8 +139,9 @@ struct Step {
 
 // Runs `frames` frames of the person offset by shift(i); attach_at: attach keypoints 0..2 of a
 // keyframe made at that frame, if the region is usable then.
+// contradicted_at: tracking reports the region contradicted from that frame on.
 std::vector<Step> run(InstanceMotionCheck& check, const Person& person, int frames,
-                      const std::function<double(int)>& shift, int attach_at = -1) {
+                      const std::function<double(int)>& shift, int attach_at = -1, int contradicted_at = -1) {
   std::vector<Step> steps;
   for (int i = 0; i < frames; ++i) {
     const Frame frame = view(person, i, shift(i));
@@ -150,7 +151,8 @@ std::vector<Step> run(InstanceMotionCheck& check, const Person& person, int fram
     step.usable = check.usable(0);
     if (i == attach_at && step.usable) check.attach(0, {0, 7, {0, 1, 2}});
     const CheckOutcome outcome =
-        check.finish(frame.T_cw, frame.features, frame.depth, frame.background, frame.background_depth);
+        check.finish(frame.T_cw, frame.features, frame.depth, frame.background, frame.background_depth,
+                     contradicted_at >= 0 && i >= contradicted_at ? std::vector<int>{0} : std::vector<int>{});
     EXPECT_EQ(outcome.regions.size(), 1u);
     if (!outcome.regions.empty()) step.judgement = outcome.regions[0];
     step.cull = outcome.cull;
@@ -238,6 +240,26 @@ TEST(MotionCheck, APersonWhoStartsWalkingIsMaskedAgainAndTheKeypointsMadeFromThe
     EXPECT_FALSE(steps[static_cast<std::size_t>(i)].usable) << "frame " << i;
     EXPECT_TRUE(steps[static_cast<std::size_t>(i)].cull.empty()) << "culled twice at frame " << i;
   }
+}
+
+// Tracking found the used region's matches against the background's pose (a person who starts to
+// walk pulls the pose along, so projection may still find their points): moving in that very
+// frame, without moving_frames of evidence, and the keypoints made from it are culled.
+TEST(MotionCheck, AUsedRegionTrackingContradictsIsMaskedAgainAtOnce) {
+  MotionCheckOptions options;
+  options.moving_frames = 3;
+  InstanceMotionCheck check = make_check(options);
+  const int contradicted = 50;
+  const std::vector<Step> steps = run(
+      check, Person(40), 55, [](int) { return 0.0; }, 45, contradicted);
+  ASSERT_TRUE(steps[contradicted - 1].usable);
+  EXPECT_EQ(steps[contradicted - 1].judgement.state, RegionState::Static);
+  const Step& step = steps[contradicted];
+  EXPECT_EQ(step.judgement.state, RegionState::Moving);
+  ASSERT_EQ(step.cull.size(), 1u);
+  EXPECT_EQ(step.cull[0].keyframe, 7);
+  EXPECT_EQ(step.cull[0].keypoints, (std::vector<int>{0, 1, 2}));
+  for (int i = contradicted + 1; i < 55; ++i) EXPECT_FALSE(steps[static_cast<std::size_t>(i)].usable) << "frame " << i;
 }
 
 TEST(MotionCheck, TooFewFeaturesGiveNoEvidenceAndTheRegionStaysMasked) {
