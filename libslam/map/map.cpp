@@ -143,6 +143,16 @@ bool Map::usable_for_tracking(Id point_id) const {
   return !first || !first->awaiting_mask;
 }
 
+int Map::observation_weight(const MapPoint& p) const {
+  int weight = 0;
+  for (const auto& [keyframe_id, keypoint] : p.observations) {
+    const KeyFrame* k = keyframe(keyframe_id);
+    const auto i = static_cast<std::size_t>(keypoint);
+    weight += k && i < k->depth.depth.size() && k->depth.has(i) ? kDepthObservationWeight : 1;
+  }
+  return weight;
+}
+
 void Map::erase_point(Id point_id) {
   MapPoint* p = point(point_id);
   if (!p) return;

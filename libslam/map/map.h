@@ -113,6 +113,12 @@ class Map {
   std::size_t release_awaiting(std::size_t frame);
   // False for a point created by a keyframe that awaits its own segmentation.
   bool usable_for_tracking(Id point) const;
+  // How strongly the point's keyframes establish it: kDepthObservationWeight for each keyframe that
+  // measured its depth there (RGB-D depth or a stereo match: a 3-D observation), 1 for each that
+  // saw it in one image only. ORB-SLAM counts stereo/RGB-D observations twice the same way; a point
+  // that two keyframes saw with depth weighs as much as one that four saw without.
+  int observation_weight(const MapPoint& point) const;
+  static constexpr int kDepthObservationWeight = 2;
   // Some keyframe awaits its own segmentation (only with dynamic.hold_late_points).
   bool has_awaiting() const { return awaiting_ > 0; }
   void erase_point(Id point);

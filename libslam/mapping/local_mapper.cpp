@@ -63,6 +63,11 @@ MappingStats LocalMapper::process(Id keyframe, Map& map, const std::atomic<bool>
   return stats;
 }
 
+bool LocalMapper::established(const Map& map, const MapPoint& point) const {
+  if (options_.min_observation_weight > 0) return map.observation_weight(point) >= options_.min_observation_weight;
+  return static_cast<int>(point.observations.size()) >= options_.min_observations;
+}
+
 std::size_t LocalMapper::cull_points(Id keyframe, Map& map) {
   std::size_t culled = 0;
   std::vector<Id> keep;
@@ -70,8 +75,7 @@ std::size_t LocalMapper::cull_points(Id keyframe, Map& map) {
     const MapPoint* p = map.point(id);
     if (!p) continue;
     const Id age = keyframe - p->first_keyframe;
-    if (p->found_ratio() < options_.min_found_ratio ||
-        (age >= kJudgeAfter && static_cast<int>(p->observations.size()) < options_.min_observations)) {
+    if (p->found_ratio() < options_.min_found_ratio || (age >= kJudgeAfter && !established(map, *p))) {
       map.erase_point(id);
       ++culled;
     } else if (age < kSurvivedAfter) {

@@ -67,6 +67,9 @@ class LocalMapper {
     Eigen::Vector3d position;
   };
   std::size_t cull_points(Id keyframe, Map& map);
+  // Whether a recent point has been seen enough to stay (mapping.min_observations, or
+  // min_observation_weight when set).
+  bool established(const Map& map, const MapPoint& point) const;
   // New points from matches between the keyframe's and one neighbour's unmatched features: found
   // under the shared lock (find_new_points), added under the exclusive one.
   std::size_t triangulate_with(Id keyframe, Id neighbour, Map& map, MappingStats& stats);

@@ -1,6 +1,7 @@
 #include "tracking/tracker.h"
 
 #include <algorithm>
+#include <array>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -20,6 +21,7 @@ namespace {
 constexpr double kReferenceRatio = 0.7;  // descriptor ratio test against the reference keyframe
 constexpr double kWiderRadius = 2.0;     // second motion-model try with a wider window
 constexpr std::size_t kMinTrackedForKeyframe = 15;
+constexpr std::size_t kReferenceObservations = 3;  // keyframes that establish a reference point (counting rule)
 
 // `motion` repeated `factor` times (rotation angle and translation scaled alike: exact for a
 // pure rotation or translation, first order for a screw; factor 1 returns it unchanged).
@@ -142,6 +144,13 @@ std::vector<Id> Tracker::local_points(const Map& map, const std::vector<Id>& mat
   return points;
 }
 
+bool Tracker::established(const Map& map, const MapPoint& point, bool young_map) const {
+  if (young_map) return point.observations.size() >= 2;
+  if (options_.keyframe_reference_weight > 0)
+    return map.observation_weight(point) >= options_.keyframe_reference_weight;
+  return point.observations.size() >= kReferenceObservations;
+}
+
 bool Tracker::need_keyframe(const TrackingFrame& frame, const Map& map, const std::vector<Id>& matched) const {
   if (frame.mapping_queue >= static_cast<std::size_t>(options_.keyframe_max_queued)) return false;
   if (frame.index - last_keyframe_frame_ >= static_cast<std::size_t>(options_.keyframe_max_frames)) return true;
@@ -156,21 +165,41 @@ bool Tracker::need_keyframe(const TrackingFrame& frame, const Map& map, const st
       close_untracked += is_close;
     }
   }
-  // The reference keyframe's established points: seen by several keyframes (ORB-SLAM's rule:
-  // 3 observations, 2 while the map has at most two keyframes).
+  // The reference keyframe's established points (options_.keyframe_reference_weight; every point
+  // two keyframes saw while the map has at most two).
   const KeyFrame* reference = map.keyframe(reference_);
-  const std::size_t min_observations = map.keyframes().size() <= 2 ? 2 : 3;
+  const bool young_map = map.keyframes().size() <= 2;
   std::size_t reference_points = 0;
   if (reference) {
     for (Id id : reference->points) {
       const MapPoint* p = id == kNoId ? nullptr : map.point(id);
-      reference_points += p && p->observations.size() >= min_observations ? 1 : 0;
+      if (!p) continue;
+      reference_points += established(map, *p, young_map) ? 1 : 0;
     }
   }
   const bool few_tracked = tracked < options_.keyframe_tracked_ratio * reference_points;
   const bool need_close = close_tracked < static_cast<std::size_t>(options_.keyframe_close_tracked) &&
                           close_untracked > static_cast<std::size_t>(options_.keyframe_close_untracked);
-  return (few_tracked || need_close) && tracked > kMinTrackedForKeyframe;
+  return (few_tracked || need_close || tracked_coverage(frame, matched) < options_.keyframe_min_coverage) &&
+         tracked > kMinTrackedForKeyframe;
+}
+
+double Tracker::tracked_coverage(const TrackingFrame& frame, const std::vector<Id>& matched) const {
+  if (options_.keyframe_min_coverage <= 0.0) return 1.0;
+  constexpr int kCells = 4;  // per side
+  std::array<bool, kCells * kCells> featured{}, tracked{};
+  const double width = search_.camera().width(), height = search_.camera().height();
+  for (std::size_t i = 0; i < matched.size(); ++i) {
+    const cv::Point2f& pt = frame.features.keypoints[i].pt;
+    const int cx = std::clamp(static_cast<int>(pt.x * kCells / width), 0, kCells - 1);
+    const int cy = std::clamp(static_cast<int>(pt.y * kCells / height), 0, kCells - 1);
+    featured[static_cast<std::size_t>(cy * kCells + cx)] = true;
+    if (matched[i] != kNoId) tracked[static_cast<std::size_t>(cy * kCells + cx)] = true;
+  }
+  const auto cells = std::count(featured.begin(), featured.end(), true);
+  return cells == 0
+             ? 1.0
+             : static_cast<double>(std::count(tracked.begin(), tracked.end(), true)) / static_cast<double>(cells);
 }
 
 Id Tracker::make_keyframe(TrackingFrame& frame, Map& map, const SE3& T_cw, const std::vector<Id>& matched,

@@ -148,6 +148,11 @@ class Tracker {
   std::size_t match_reference(TrackingFrame& frame, const Map& map, std::vector<Id>& matched) const;
   std::vector<Id> local_points(const Map& map, const std::vector<Id>& matched, TrackTimes& times) const;
   bool need_keyframe(const TrackingFrame& frame, const Map& map, const std::vector<Id>& matched) const;
+  // A reference keyframe's point the keyframe ratio counts (tracking.keyframe_reference_weight).
+  bool established(const Map& map, const MapPoint& point, bool young_map) const;
+  // The share of the image's cells (4 x 4) holding features in which the frame tracked a map point
+  // (1 when tracking.keyframe_min_coverage is off).
+  double tracked_coverage(const TrackingFrame& frame, const std::vector<Id>& matched) const;
   Id make_keyframe(TrackingFrame& frame, Map& map, const SE3& T_cw, const std::vector<Id>& matched,
                    std::size_t min_new_points);
   void ensure_words(TrackingFrame& frame) const;

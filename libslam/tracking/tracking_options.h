@@ -41,6 +41,15 @@ struct TrackingOptions {
   // have no map point; and at the latest after `keyframe_max_frames` frames; but never while
   // `keyframe_max_queued` keyframes still wait for local mapping (the mapping queue's state).
   double keyframe_tracked_ratio = 0.75;
+  // The reference keyframe's points the ratio counts: those of this observation weight
+  // (Map::observation_weight) when > 0; 0: those seen by 3 keyframes (the rule of counting
+  // keyframes; 6 is three keyframes with depth, ORB-SLAM's weighted rule is 3). While the map has at
+  // most two keyframes every point seen twice counts.
+  int keyframe_reference_weight = 0;
+  // Also a keyframe when the tracked map points lie in fewer than this share of the image's 4 x 4
+  // cells that hold features (0: off): a turn leaves the mapped part of the view, and a frame
+  // tracked on one side only is poorly determined along rotation + sideways translation.
+  double keyframe_min_coverage = 0.0;
   int keyframe_close_tracked = 100;
   int keyframe_close_untracked = 70;
   int keyframe_max_frames = 10;       // measured: 30 lost the simulated route's first sharp turn
@@ -72,6 +81,10 @@ struct TrackingOptions {
       Spec("keyframes in the local map at most, strongest first (0: no cap)").range(0, 100000));
     v("keyframe_tracked_ratio", keyframe_tracked_ratio,
       Spec("tracked share of the reference keyframe").range(0.0, 1.0));
+    v("keyframe_min_coverage", keyframe_min_coverage,
+      Spec("share of the image cells with features that must hold a tracked point (0: off)").range(0.0, 1.0));
+    v("keyframe_reference_weight", keyframe_reference_weight,
+      Spec("observation weight of the reference keyframe's points the ratio counts (0: 3 keyframes)").range(0, 200));
     v("keyframe_close_tracked", keyframe_close_tracked, Spec("close points tracked below which").range(0, 10000));
     v("keyframe_close_untracked", keyframe_close_untracked,
       Spec("untracked close features above which").range(0, 10000));

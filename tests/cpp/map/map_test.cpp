@@ -39,6 +39,27 @@ TEST(Map, ObservationsCovisibilityAndSpanningTree) {
   EXPECT_EQ(map.point(0)->observations.count(b), 0u);
 }
 
+// A keyframe that measured the point's depth weighs 2, one that saw it in one image 1.
+TEST(Map, ObservationWeightCountsKeyframesWithDepthTwice) {
+  Map map;
+  KeyFrame with_depth = keyframe_with(2, 0.0), without_depth = keyframe_with(2, 0.1);
+  with_depth.depth.depth = {1.5f, DepthMeasurements::kNone};
+  with_depth.depth.right_u = {100.0f, DepthMeasurements::kNone};
+  without_depth.depth.depth = {DepthMeasurements::kNone, DepthMeasurements::kNone};
+  without_depth.depth.right_u = {DepthMeasurements::kNone, DepthMeasurements::kNone};
+  const Id a = map.add_keyframe(with_depth);
+  const Id b = map.add_keyframe(without_depth);
+  const Id c = map.add_keyframe(keyframe_with(2, 0.2));  // no depth measurements at all
+  const Id p = map.add_point(MapPoint{}), q = map.add_point(MapPoint{});
+  map.add_observation(p, a, 0);
+  EXPECT_EQ(map.observation_weight(*map.point(p)), Map::kDepthObservationWeight);
+  map.add_observation(p, b, 0);
+  map.add_observation(p, c, 0);
+  EXPECT_EQ(map.observation_weight(*map.point(p)), Map::kDepthObservationWeight + 2);
+  map.add_observation(q, a, 1);  // keypoint 1 of a has no depth
+  EXPECT_EQ(map.observation_weight(*map.point(q)), 1);
+}
+
 TEST(Map, ReplaceMergesObservationsAndErasingFreesThePoint) {
   Map map;
   const Id a = map.add_keyframe(keyframe_with(4, 0.0));

@@ -252,6 +252,37 @@ TEST(LocalMapper, CullsRecentPointsThatTrackingRarelyFinds) {
   EXPECT_NE(scene.map.point(scene.shared.back()), nullptr);
 }
 
+bool first_two(int k, int, int) { return k < 2; }
+
+// Recent points are judged two keyframes after their birth: seen by keyframes 0 and 1 only, with
+// depth in both, they go under the counting rule (3 keyframes) and stay under the weight rule
+// (mapping.min_observation_weight 4: two keyframes with depth).
+TEST(LocalMapper, KeepsPointsTwoKeyframesSawWithDepthUnderTheWeightRule) {
+  const std::vector<double> scales{1.0, 1.2, 1.44};
+  const PinholeCamera camera(kIntrinsics, 640, 480);
+  const auto surviving = [&](const MappingOptions& options) {
+    Map map;
+    fill_redundant_map(map, 3, scales, first_two);
+    for (Id k = 0; k < 2; ++k) {
+      KeyFrame* kf = map.keyframe(k);
+      for (int i = 0; i < kPoints; ++i) {
+        const Eigen::Vector3d X = kf->T_cw * map.point(i)->position;
+        kf->depth.depth[static_cast<std::size_t>(i)] = static_cast<float>(X.z());
+        kf->depth.right_u[static_cast<std::size_t>(i)] =
+            static_cast<float>(kf->features.undistorted[static_cast<std::size_t>(i)].x() - 40.0 / X.z());
+      }
+    }
+    LocalMapper mapper(options, ProjectionModel{500, 500, 320, 240, 40}, camera, scales);
+    mapper.process(0, map);  // the points are born here (recent)
+    mapper.process(2, map);  // and judged here
+    return map.points().size();
+  };
+  EXPECT_EQ(surviving(MappingOptions{}), 0u);
+  MappingOptions weight;
+  weight.min_observation_weight = 4;
+  EXPECT_EQ(surviving(weight), static_cast<std::size_t>(kPoints));
+}
+
 // Local BA moves a keyframe placed 2 cm and 0.5 deg off back onto its exact observations (the
 // map's first keyframe anchors the gauge).
 TEST(LocalMapper, LocalBundleAdjustmentRecoversAPerturbedKeyframe) {

@@ -134,6 +134,31 @@ TEST(Tracker, MakesAKeyframeWhenTheViewMovesOnToNewPoints) {
   EXPECT_EQ(tracker.track(busy, atlas).new_keyframe, kNoId);
 }
 
+// tracking.keyframe_min_coverage: a camera turning on the spot leaves the mapped part of the view;
+// with the coverage rule its keyframe comes while the tracked points still span most of the image,
+// earlier than the count rules alone make it.
+TEST(Tracker, MakesAKeyframeEarlierInATurnWhenTrackedPointsCoverTooLittleOfTheView) {
+  const SyntheticWorld world(3000, 12.0);
+  const auto first_keyframe = [&](double min_coverage) {
+    TrackingOptions options;
+    options.keyframe_max_frames = 1000;
+    options.keyframe_min_coverage = min_coverage;
+    Tracker tracker = make_tracker(options);
+    Atlas atlas;
+    EXPECT_NE(tracker.track(world.frame(0, SE3::Identity()), atlas).new_keyframe, kNoId);
+    for (std::size_t i = 1; i < 200; ++i) {
+      const TrackResult result = tracker.track(world.frame(i, camera_pose({0, 0, 0}, 0.01 * i)), atlas);
+      EXPECT_EQ(result.state, TrackingState::Ok) << "frame " << i;
+      if (result.new_keyframe != kNoId) return i;
+    }
+    return std::size_t{0};
+  };
+  const std::size_t by_count = first_keyframe(0.0), by_coverage = first_keyframe(0.9);
+  ASSERT_GT(by_count, 1u);
+  ASSERT_GT(by_coverage, 1u);
+  EXPECT_LT(by_coverage, by_count);
+}
+
 // The local map's cap (tracking.local_map_keyframes): a camera sliding along a wide wall leaves a
 // row of keyframes; for the points of one keyframe the local map is the keyframes seeing most of
 // them, strongest first, and the cap cuts the weakest; with no cap every voter and neighbour is in.
