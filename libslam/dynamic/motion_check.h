@@ -128,6 +128,7 @@ class InstanceMotionCheck {
   // apart; a mask carried from an older frame is split into its connected components instead).
   void begin(std::size_t frame, const cv::Mat& mask, const std::vector<Instance>& instances, bool own = false);
   const MaskRegions& regions() const { return regions_; }
+  const MotionCheckOptions& options() const { return options_; }
   // Whether tracking may use the features of region r of the current frame (confirmed static).
   bool usable(int region) const;
   // A keyframe made from the current frame holds these keypoints of region r.

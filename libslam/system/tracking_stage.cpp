@@ -20,7 +20,6 @@ TrackingStage::TrackingStage(const SlamConfig& config, const RunGeometry& geomet
       masker_(masker) {
   if (masker && config.dynamic.motion_check != MotionCheckMode::Off) {
     check_.emplace(config.dynamic.check_options, geometry.camera, geometry.model.bf, config.dynamic.dilation_px);
-    min_agreeing_share_ = config.dynamic.check_options.min_agreeing_share;
   }
   if (masker && config.dynamic.motion_check == MotionCheckMode::Full) {
     // Stereo depth errs by z^2 / bf per pixel of disparity (at the matching scale).
@@ -177,7 +176,7 @@ std::vector<int> TrackingStage::use_static_regions(PreparedFrame& frame) {
   if (!used_regions.empty()) {
     frame.tracking.provisional.assign(ordinary, -1);
     frame.tracking.provisional.insert(frame.tracking.provisional.end(), used_regions.begin(), used_regions.end());
-    frame.tracking.provisional_min_agreeing = min_agreeing_share_;
+    frame.tracking.provisional_min_agreeing = check_->options().min_agreeing_share;
   }
   return used_regions;
 }

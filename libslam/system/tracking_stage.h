@@ -95,7 +95,6 @@ class TrackingStage {
   DynamicMasker* masker_;
   std::optional<InstanceMotionCheck> check_;  // dynamic.motion_check is not off
   std::optional<MoverCheck> movers_;          // dynamic.motion_check: full
-  double min_agreeing_share_ = 0.0;           // dynamic.check.min_agreeing_share
   cv::Mat carried_movers_;                    // the last tracked frame's mover mask
   std::size_t carried_frame_ = 0;             // and that frame
   int carry_margin_px_ = 0;                   // dynamic.movers.carry_margin_px

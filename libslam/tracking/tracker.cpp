@@ -357,6 +357,7 @@ std::size_t Tracker::optimise(const TrackingFrame& frame, const Map& map, SE3& T
 std::size_t Tracker::drop_contradicted(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,
                                        TrackResult& result) const {
   const std::vector<int>& region = frame.provisional;
+  if (region.empty()) return result.inliers;  // nothing given back: the usual frame
   const auto given_back = [&](std::size_t i) { return i < region.size() && region[i] >= 0; };
   std::vector<Id> ordinary = matched;
   bool any = false;
