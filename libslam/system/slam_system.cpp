@@ -118,6 +118,23 @@ class SlamPipeline {
 
   RunSummary run();
 
+  // --save-map, with what it wrote and how long that took in the log.
+  void save_map() const {
+    const Stopwatch time;
+    save_atlas(atlas_, map_context(), options_.save_map);
+    std::size_t keyframes = 0;
+    std::size_t points = 0;
+    for (const Map& map : atlas_.maps()) {
+      keyframes += map.keyframes().size();
+      points += map.points().size();
+    }
+    constexpr double kBytesPerMegabyte = 1e6;
+    spdlog::info("map saved to {}: {} maps, {} keyframes, {} points, {:.1f} MB in {:.0f} ms",
+                 options_.save_map.string(), atlas_.size(), keyframes, points,
+                 static_cast<double>(std::filesystem::file_size(options_.save_map)) / kBytesPerMegabyte,
+                 time.milliseconds());
+  }
+
  private:
   void run_frames(StageRunners& runners);
   void process(const Frame& frame, MappingRunner& mapping);
@@ -302,7 +319,7 @@ RunSummary SlamPipeline::run() {
     RunRecord run_record = record(summary);
     try {
       write_run_outputs(options_.out, atlas_, tracking_.placements(), mapping_.retired(atlas_.size()), run_record);
-      if (!options_.save_map.empty()) save_atlas(atlas_, map_context(), options_.save_map);
+      if (!options_.save_map.empty()) save_map();
       if (error)
         spdlog::warn("outputs of the {} frames before the error are in {}, marked complete: false", records_.size(),
                      options_.out.string());
