@@ -1,9 +1,10 @@
 #include "optim/pose_optimizer.h"
 
-#include <ceres/ceres.h>
-
+#include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
-#include <memory>
+#include <limits>
+#include <optional>
 
 #include "core/error.h"
 
@@ -11,63 +12,220 @@ namespace sp {
 
 namespace {
 
-std::unique_ptr<ceres::CostFunction> pose_residual(const ProjectionModel& model, const PoseObservation& observation) {
+using Vector6 = Eigen::Matrix<double, kPoseTangent, 1>;
+using Matrix6 = Eigen::Matrix<double, kPoseTangent, kPoseTangent>;
+
+constexpr double kMinDepth = 1e-6;  // [m] a point at or behind the camera gives no residual (as reprojection.cpp)
+
+// The residual of one observation at a pose, (model - measured) / sigma, and its tangent Jacobian
+// (reprojection.h: left perturbation, rotation first). False when the point is behind the camera.
+template <int kRows>
+bool residual_at(const Eigen::Matrix3d& R, const Eigen::Vector3d& t, const PoseObservation& observation,
+                 const ProjectionModel& model, Eigen::Matrix<double, kRows, 1>& r,
+                 Eigen::Matrix<double, kRows, kPoseTangent>* J) {
+  const Eigen::Vector3d p = R * observation.point_w + t;
+  if (p.z() < kMinDepth) return false;
   const Measurement& m = observation.measurement;
-  if (m.stereo()) return std::make_unique<StereoPoseResidual>(model, m, observation.point_w);
-  return std::make_unique<MonoPoseResidual>(model, m, observation.point_w);
+  double prediction[3];
+  Eigen::Matrix<double, kRows, 3, Eigen::RowMajor> J_p;
+  project(model, p, kRows, prediction, J ? J_p.data() : nullptr);
+  const double weight = 1.0 / m.sigma;
+  r(0) = weight * (prediction[0] - m.uv.x());
+  r(1) = weight * (prediction[1] - m.uv.y());
+  if constexpr (kRows == 3) r(2) = weight * (prediction[2] - m.right_u);
+  if (J) {
+    Eigen::Matrix3d minus_skew;
+    minus_skew << 0, p.z(), -p.y(), -p.z(), 0, p.x(), p.y(), -p.x(), 0;  // -[p]x
+    J->template leftCols<3>() = weight * J_p * minus_skew;
+    J->template rightCols<3>() = weight * J_p;
+  }
+  return true;
+}
+
+// The squared residual of an observation; infinity behind the camera.
+double squared_error(const Eigen::Matrix3d& R, const Eigen::Vector3d& t, const PoseObservation& observation,
+                     const ProjectionModel& model) {
+  if (observation.measurement.stereo()) {
+    Eigen::Vector3d r;
+    return residual_at<3>(R, t, observation, model, r, nullptr) ? r.squaredNorm()
+                                                                : std::numeric_limits<double>::infinity();
+  }
+  Eigen::Vector2d r;
+  return residual_at<2>(R, t, observation, model, r, nullptr) ? r.squaredNorm()
+                                                              : std::numeric_limits<double>::infinity();
+}
+
+// Huber's rho of a squared residual s with threshold delta^2 (Ceres's HuberLoss), and its
+// derivative, the weight of the residual in the normal equations (iteratively reweighted).
+struct Robust {
+  double rho = 0.0;
+  double weight = 1.0;
+};
+
+Robust huber(double s, double delta_squared) {
+  if (delta_squared <= 0.0 || s <= delta_squared) return {s, 1.0};
+  const double root = std::sqrt(s);
+  const double delta = std::sqrt(delta_squared);
+  return {2.0 * delta * root - delta_squared, delta / root};
+}
+
+// One round's problem: the observations in it, their robust thresholds (0 = none) and the prior.
+class RoundProblem {
+ public:
+  RoundProblem(const std::vector<PoseObservation>& observations, const std::vector<bool>& used,
+               const ProjectionModel& model, const PoseOptimizerOptions& options, bool robust,
+               const PosePriorResidual* prior)
+      : observations_(observations), used_(used), model_(model), prior_(prior) {
+    mono_threshold_ = robust ? options.chi2_mono : 0.0;
+    stereo_threshold_ = robust ? options.chi2_stereo : 0.0;
+  }
+
+  // Half the robust cost at T (Ceres's convention); with normal equations when H and g are given.
+  // Nullopt when some point of the round is behind the camera there.
+  std::optional<double> evaluate(const SE3& T, Matrix6* H, Vector6* g) const {
+    const Eigen::Matrix3d R = T.linear();
+    const Eigen::Vector3d t = T.translation();
+    double cost = 0.0;
+    if (H) H->setZero();
+    if (g) g->setZero();
+    for (std::size_t i = 0; i < observations_.size(); ++i) {
+      if (!used_[i]) continue;
+      const bool ok = observations_[i].measurement.stereo()
+                          ? add<3>(R, t, observations_[i], stereo_threshold_, cost, H, g)
+                          : add<2>(R, t, observations_[i], mono_threshold_, cost, H, g);
+      if (!ok) return std::nullopt;
+    }
+    if (prior_) add_prior(T, cost, H, g);
+    return 0.5 * cost;
+  }
+
+ private:
+  template <int kRows>
+  bool add(const Eigen::Matrix3d& R, const Eigen::Vector3d& t, const PoseObservation& observation, double threshold,
+           double& cost, Matrix6* H, Vector6* g) const {
+    Eigen::Matrix<double, kRows, 1> r;
+    Eigen::Matrix<double, kRows, kPoseTangent> J;
+    if (!residual_at<kRows>(R, t, observation, model_, r, H ? &J : nullptr)) return false;
+    const Robust robust = huber(r.squaredNorm(), threshold);
+    cost += robust.rho;
+    if (H) {
+      H->noalias() += robust.weight * J.transpose() * J;
+      g->noalias() += robust.weight * J.transpose() * r;
+    }
+    return true;
+  }
+
+  void add_prior(const SE3& T, double& cost, Matrix6* H, Vector6* g) const {
+    const PoseBlock block = pose_to_block(T);
+    const double* parameters[1] = {block.data()};
+    Vector6 r;
+    Eigen::Matrix<double, kPoseTangent, kPoseAmbient, Eigen::RowMajor> J_ambient;
+    double* jacobians[1] = {J_ambient.data()};
+    prior_->Evaluate(parameters, r.data(), H ? jacobians : nullptr);
+    cost += r.squaredNorm();
+    if (H) {
+      const Matrix6 J = J_ambient.leftCols<kPoseTangent>();
+      H->noalias() += J.transpose() * J;
+      g->noalias() += J.transpose() * r;
+    }
+  }
+
+  const std::vector<PoseObservation>& observations_;
+  const std::vector<bool>& used_;
+  const ProjectionModel& model_;
+  const PosePriorResidual* prior_;
+  double mono_threshold_ = 0.0, stereo_threshold_ = 0.0;
+};
+
+// Levenberg-Marquardt with Ceres's trust-region schedule and tolerances (the solver this replaces):
+// the step solves (H + D / radius) delta = -g with D = diag(H) clamped, a step is taken when it
+// achieves at least a small share of the decrease its quadratic model predicts, and the radius
+// grows or shrinks with that share.
+struct TrustRegion {
+  static constexpr double kInitialRadius = 1e4;
+  static constexpr double kMinRelativeDecrease = 1e-3;
+  static constexpr double kMinDiagonal = 1e-6, kMaxDiagonal = 1e32;
+  static constexpr double kFunctionTolerance = 1e-6;
+  static constexpr double kGradientTolerance = 1e-10;
+  static constexpr double kParameterTolerance = 1e-8;
+};
+
+// The pose with its rotation made orthonormal again (through the unit quaternion, as the pose
+// blocks of the other optimisers): the product of many updates, and a caller's extrapolated pose,
+// drift from a rotation.
+SE3 orthonormal(const SE3& T) { return block_to_pose(pose_to_block(T).data()); }
+
+void solve_round(const RoundProblem& problem, SE3& T, int max_iterations) {
+  Matrix6 H;
+  Vector6 g;
+  std::optional<double> cost = problem.evaluate(T, &H, &g);
+  if (!cost) return;  // cannot happen: the round leaves out points behind the camera
+  double radius = TrustRegion::kInitialRadius;
+  double decrease_factor = 2.0;
+  for (int iteration = 0; iteration < max_iterations; ++iteration) {
+    if (g.lpNorm<Eigen::Infinity>() <= TrustRegion::kGradientTolerance) return;
+    const Vector6 diagonal = H.diagonal().cwiseMax(TrustRegion::kMinDiagonal).cwiseMin(TrustRegion::kMaxDiagonal);
+    Matrix6 damped = H;
+    damped.diagonal() += diagonal / radius;
+    const Vector6 step = -damped.ldlt().solve(g);
+    const double predicted = -(g.dot(step) + 0.5 * step.dot(H * step));
+    const SE3 candidate = orthonormal(se3_exp(step) * T);
+    const std::optional<double> candidate_cost =
+        step.allFinite() ? problem.evaluate(candidate, nullptr, nullptr) : std::nullopt;
+    const double relative = candidate_cost && predicted > 0.0 ? (*cost - *candidate_cost) / predicted : -1.0;
+    if (relative < TrustRegion::kMinRelativeDecrease) {
+      radius /= decrease_factor;
+      decrease_factor *= 2.0;
+      continue;
+    }
+    const double pose_size = pose_to_block(T).norm();
+    const double decrease = *cost - *candidate_cost;
+    T = candidate;
+    radius = radius / std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * relative - 1.0, 3));
+    decrease_factor = 2.0;
+    if (step.norm() <= TrustRegion::kParameterTolerance * (pose_size + TrustRegion::kParameterTolerance)) return;
+    if (decrease <= TrustRegion::kFunctionTolerance * *cost) return;
+    cost = problem.evaluate(T, &H, &g);
+  }
 }
 
 }  // namespace
 
-// The residuals and the two robust losses are made once and lent to each round's problem
-// (DO_NOT_TAKE_OWNERSHIP): a round allocates only Ceres's own blocks, not two objects per
-// observation. Tracking solves this 2-3 times per frame with ~500 observations.
+// A dense 6x6 solver: one pass over the observations builds the normal equations; nothing is
+// allocated per observation or per round. It replaces Ceres here (the same residuals, losses,
+// schedule and tolerances: tests/cpp/optim compares the two), because Ceres's per-problem set-up
+// was most of the time of tracking's 2-3 pose optimisations per frame and grew with the heap's
+// age over a long run (docs/BENCHMARKS.md, "Live speed").
 PoseResult optimize_pose(const SE3& initial_T_cw, const std::vector<PoseObservation>& observations,
                          const ProjectionModel& model, const PoseOptimizerOptions& options, const PosePrior* prior) {
   if (observations.empty()) throw Error("pose optimisation needs at least one observation");
-  const std::unique_ptr<PosePriorResidual> prior_residual =
-      prior ? std::make_unique<PosePriorResidual>(*prior) : nullptr;
-  PoseBlock pose = pose_to_block(initial_T_cw);
-  std::vector<std::unique_ptr<ceres::CostFunction>> residuals;
-  residuals.reserve(observations.size());
-  for (const PoseObservation& observation : observations) residuals.push_back(pose_residual(model, observation));
-  ceres::HuberLoss mono_loss(std::sqrt(options.chi2_mono)), stereo_loss(std::sqrt(options.chi2_stereo));
+  const std::optional<PosePriorResidual> prior_residual =
+      prior ? std::optional<PosePriorResidual>(std::in_place, *prior) : std::nullopt;
+  SE3 T = orthonormal(initial_T_cw);
   std::vector<bool> inlier(observations.size(), true);
+  std::vector<bool> used(observations.size(), false);
   for (int round = 0; round < options.rounds; ++round) {
     const bool robust = round + 1 < options.rounds || options.robust_last_round;
-    ceres::Problem::Options problem_options;
-    problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-    ceres::Problem problem(problem_options);
-    Se3Manifold manifold;
-    problem.AddParameterBlock(pose.data(), kPoseAmbient, &manifold);
-    int used = 0;
+    const Eigen::Matrix3d R = T.linear();
+    const Eigen::Vector3d t = T.translation();
+    std::size_t count = 0;
     for (std::size_t i = 0; i < observations.size(); ++i) {
-      if (!inlier[i]) continue;
-      const bool stereo = observations[i].measurement.stereo();
-      ceres::LossFunction* loss =
-          robust ? (stereo ? static_cast<ceres::LossFunction*>(&stereo_loss) : &mono_loss) : nullptr;
-      problem.AddResidualBlock(residuals[i].get(), loss, pose.data());
-      ++used;
+      // a point behind the camera at the round's start stays out of the round (an outlier)
+      used[i] = inlier[i] && (R * observations[i].point_w + t).z() >= kMinDepth;
+      count += used[i] ? 1 : 0;
     }
-    if (used == 0) break;
-    if (prior_residual) problem.AddResidualBlock(prior_residual.get(), nullptr, pose.data());
-    ceres::Solver::Options solver;
-    solver.linear_solver_type = ceres::DENSE_QR;
-    solver.max_num_iterations = options.iterations_per_round;
-    solver.num_threads = 1;
-    solver.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver, &problem, &summary);
-    const double* parameters[1] = {pose.data()};
+    if (count == 0) break;
+    const RoundProblem problem(observations, used, model, options, robust, prior_residual ? &*prior_residual : nullptr);
+    solve_round(problem, T, options.iterations_per_round);
+    const Eigen::Matrix3d R_after = T.linear();
+    const Eigen::Vector3d t_after = T.translation();
     for (std::size_t i = 0; i < observations.size(); ++i) {
       const double threshold = observations[i].measurement.stereo() ? options.chi2_stereo : options.chi2_mono;
-      inlier[i] = squared_residual(*residuals[i], parameters) <= threshold;
+      inlier[i] = squared_error(R_after, t_after, observations[i], model) <= threshold;
     }
   }
   PoseResult result;
-  result.T_cw = block_to_pose(pose.data());
+  result.T_cw = T;
   result.inlier = inlier;
   for (bool in : inlier) result.inliers += in ? 1 : 0;
   return result;

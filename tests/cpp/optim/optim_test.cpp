@@ -8,6 +8,7 @@
 #include "optim/pose_prior.h"
 #include "optim/reprojection.h"
 #include "optim/triangulation.h"
+#include "support/ceres_pose_reference.h"
 
 namespace sp {
 namespace {
@@ -140,6 +141,85 @@ TEST(PoseOptimizer, RecoversThePoseFromMonoMeasurementsWithOutliers) { expect_re
 
 TEST(PoseOptimizer, RejectsAnEmptyProblem) { EXPECT_THROW(optimize_pose(SE3::Identity(), {}, kModel), Error); }
 
+double rotation_deg(const SE3& a, const SE3& b) {
+  return Eigen::AngleAxisd((a * b.inverse()).linear()).angle() * 180.0 / M_PI;
+}
+
+// Half the robust cost of one round at T (Ceres's own evaluation: Huber on every observation, the prior).
+double robust_cost(const SE3& T, const std::vector<PoseObservation>& observations, const PosePrior& prior) {
+  ceres::Problem problem;
+  PoseBlock block = pose_to_block(T);
+  problem.AddParameterBlock(block.data(), kPoseAmbient, new Se3Manifold);
+  for (const PoseObservation& o : observations) {
+    const bool stereo = o.measurement.stereo();
+    ceres::CostFunction* cost =
+        stereo ? static_cast<ceres::CostFunction*>(new StereoPoseResidual(kModel, o.measurement, o.point_w))
+               : new MonoPoseResidual(kModel, o.measurement, o.point_w);
+    problem.AddResidualBlock(cost, new ceres::HuberLoss(std::sqrt(stereo ? kChi2Stereo95 : kChi2Mono95)), block.data());
+  }
+  problem.AddResidualBlock(new PosePriorResidual(prior), nullptr, block.data());
+  double cost = 0.0;
+  problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
+  return cost;
+}
+
+// The dense solver against the Ceres solve it replaced, on the same problems (20 % outliers,
+// stereo, mono and mixed measurements): the tracking schedule ends on the same pose and inliers;
+// one robust round with a prior (the loss on the outliers decides the result) ends at least as
+// low on the cost as Ceres, which stops earlier on its function tolerance, and within 1e-3 deg
+// and 0.1 mm of it.
+TEST(PoseOptimizer, FindsTheMinimumCeresFinds) {
+  for (const bool stereo : {true, false}) {
+    Scene scene = noisy_scene(1.0, 0.2, stereo);
+    if (stereo) {
+      for (std::size_t i = 0; i < scene.observations.size(); i += 3) scene.observations[i].measurement.right_u = -1.0;
+    }
+    const SE3 start =
+        se3_exp((Eigen::Matrix<double, 6, 1>() << 0.02, -0.01, 0.015, 0.05, -0.04, 0.03).finished()) * scene.truth;
+    SCOPED_TRACE(::testing::Message() << "stereo " << stereo);
+    const PoseResult ours = optimize_pose(start, scene.observations, kModel);
+    const PoseResult ceres = reference::optimize_pose_with_ceres(start, scene.observations, kModel);
+    EXPECT_LT(rotation_deg(ours.T_cw, ceres.T_cw), 1e-5);
+    EXPECT_LT((ours.T_cw.translation() - ceres.T_cw.translation()).norm(), 1e-6);
+    EXPECT_EQ(ours.inlier, ceres.inlier);
+
+    PoseOptimizerOptions one_robust_round;
+    one_robust_round.rounds = 1;
+    one_robust_round.robust_last_round = true;
+    const PosePrior prior{start, 1.0 * M_PI / 180.0, 0.02};
+    const PoseResult ours_robust = optimize_pose(start, scene.observations, kModel, one_robust_round, &prior);
+    const PoseResult ceres_robust =
+        reference::optimize_pose_with_ceres(start, scene.observations, kModel, one_robust_round, &prior);
+    EXPECT_LE(robust_cost(ours_robust.T_cw, scene.observations, prior),
+              robust_cost(ceres_robust.T_cw, scene.observations, prior) + 1e-9);
+    EXPECT_LT(rotation_deg(ours_robust.T_cw, ceres_robust.T_cw), 1e-3);
+    EXPECT_LT((ours_robust.T_cw.translation() - ceres_robust.T_cw.translation()).norm(), 1e-4);
+  }
+}
+
+// A start from which one point lies behind the camera: that point is an outlier, the others
+// still fix the pose (Ceres's round failed outright there and left the start pose).
+TEST(PoseOptimizer, LeavesOutAPointBehindTheCamera) {
+  Scene scene = noisy_scene(0.5, 0.0, true);
+  scene.observations[0].point_w = scene.truth.inverse() * Eigen::Vector3d(0.1, 0.1, -2.0);
+  const SE3 start =
+      se3_exp((Eigen::Matrix<double, 6, 1>() << 0.01, 0.01, -0.01, 0.02, 0.02, -0.02).finished()) * scene.truth;
+  const PoseResult result = optimize_pose(start, scene.observations, kModel);
+  EXPECT_FALSE(result.inlier[0]);
+  EXPECT_LT(rotation_deg(result.T_cw, scene.truth), 0.05);
+  EXPECT_LT((result.T_cw.translation() - scene.truth.translation()).norm(), 0.005);
+}
+
+// An extrapolated start whose rotation is no longer orthonormal comes back as a rotation.
+TEST(PoseOptimizer, ReturnsAnOrthonormalRotation) {
+  const Scene scene = noisy_scene(0.5, 0.0, true);
+  SE3 start = scene.truth;
+  start.linear() *= 1.01;
+  const PoseResult result = optimize_pose(start, scene.observations, kModel);
+  const Eigen::Matrix3d R = result.T_cw.linear();
+  EXPECT_LT((R.transpose() * R - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+}
+
 TEST(PosePrior, AnalyticJacobianMatchesNumericDifferentiation) {
   const SE3 predicted = some_pose();
   for (const double size : {0.0, 0.02, 0.2}) {  // at, near and away from the prediction
@@ -224,8 +304,10 @@ TEST(BundleAdjustment, PerturbedScenePullsBackToTheTruth) {
   std::mt19937 rng(12);
   std::uniform_real_distribution<double> xy(-2.0, 2.0), z(3.0, 7.0);
   std::normal_distribution<double> pixel_noise(0.0, 0.5), pose_noise(0.0, 0.02), point_noise(0.0, 0.05);
+  constexpr int kKeyframes = 5;
   std::vector<SE3> truth;
-  for (int k = 0; k < 5; ++k) {
+  truth.reserve(kKeyframes);
+  for (int k = 0; k < kKeyframes; ++k) {
     truth.push_back(se3_from_translation_quaternion(
         {-0.15 * k, 0.02 * k, 0.0}, Eigen::Quaterniond(Eigen::AngleAxisd(0.03 * k, Eigen::Vector3d::UnitY()))));
   }

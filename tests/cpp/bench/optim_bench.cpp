@@ -1,0 +1,66 @@
+// Pose optimisation as tracking runs it (4 rounds of at most 10 iterations, Huber, outliers out
+// between rounds): the dense solver (optim/pose_optimizer.h) against the Ceres solve it replaced
+// (tests/cpp/support/ceres_pose_reference.h), on the same problem.
+//   build/tests/bench_optim [--benchmark_repetitions=5 --benchmark_report_aggregates_only=true]
+// The problem: 450 observations (a tracked frame's local-map matches), 3 in 4 with depth, 1 px
+// noise, 10 % outliers, starting 0.5 deg and 1 cm off.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "optim/pose_optimizer.h"
+#include "support/ceres_pose_reference.h"
+
+namespace {
+
+constexpr int kObservations = 450;
+constexpr double kOutlierShare = 0.1;
+constexpr double kDepthShare = 0.75;
+const sp::ProjectionModel kModel{525.0, 525.0, 319.5, 239.5, 525.0 * 0.08};
+
+struct Problem {
+  sp::SE3 start;
+  std::vector<sp::PoseObservation> observations;
+};
+
+Problem tracking_problem() {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> xy(-1.5, 1.5), z(1.0, 6.0), uniform(0.0, 1.0), pixel(0.0, 640.0);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const sp::SE3 truth =
+      sp::se3_from_translation_quaternion({0.3, -0.2, 0.5}, Eigen::Quaterniond(0.96, 0.12, -0.2, 0.15));
+  Problem problem;
+  for (int i = 0; i < kObservations; ++i) {
+    const Eigen::Vector3d p_c(xy(rng), xy(rng), z(rng));
+    double predicted[3];
+    sp::project(kModel, p_c, 3, predicted, nullptr);
+    sp::Measurement m{{predicted[0] + noise(rng), predicted[1] + noise(rng)}, -1.0, 1.0};
+    if (uniform(rng) < kDepthShare) m.right_u = predicted[2] + noise(rng);
+    if (uniform(rng) < kOutlierShare) m.uv = {pixel(rng), 0.75 * pixel(rng)};
+    problem.observations.push_back({truth.inverse() * p_c, m});
+  }
+  constexpr double kStartRotation = 0.5 * 3.14159265358979323846 / 180.0;  // [rad]
+  constexpr double kStartTranslation = 0.01;                               // [m]
+  problem.start =
+      sp::se3_exp((Eigen::Matrix<double, 6, 1>() << kStartRotation, 0.0, 0.0, kStartTranslation, 0.0, 0.0).finished()) *
+      truth;
+  return problem;
+}
+
+void BM_PoseDense(benchmark::State& state) {
+  const Problem problem = tracking_problem();
+  for (auto _ : state) benchmark::DoNotOptimize(sp::optimize_pose(problem.start, problem.observations, kModel));
+}
+BENCHMARK(BM_PoseDense)->Unit(benchmark::kMicrosecond);
+
+void BM_PoseCeres(benchmark::State& state) {
+  const Problem problem = tracking_problem();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(sp::reference::optimize_pose_with_ceres(problem.start, problem.observations, kModel));
+  }
+}
+BENCHMARK(BM_PoseCeres)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
