@@ -9,6 +9,7 @@
 #include <random>
 
 #include "core/error.h"
+#include "core/popcount.h"
 
 namespace sp {
 
@@ -168,7 +169,7 @@ float OrbExtractor::orientation(const cv::Mat& grey, cv::Point centre) const {
   return intensity_centroid_angle(grey, centre, disc_extent_);
 }
 
-int descriptor_distance(const unsigned char* a, const unsigned char* b) {
+SP_POPCOUNT_CLONES int descriptor_distance(const unsigned char* a, const unsigned char* b) {
   int distance = 0;
   for (int i = 0; i < OrbExtractor::kDescriptorBytes; i += 8) {
     std::uint64_t x, y;

@@ -54,16 +54,20 @@ const KeyFrame* Map::keyframe(Id id) const {
   const auto it = keyframes_.find(id);
   return it == keyframes_.end() ? nullptr : &it->second;
 }
+// Sorted and made unique in one vector: a std::set here allocated a node per point, for every
+// tracked frame (the local map of 20 keyframes names ~2,000 points several times each).
 std::vector<Id> Map::points_seen_by(const std::set<Id>& keyframe_ids) const {
-  std::set<Id> seen;
+  std::vector<Id> seen;
   for (Id id : keyframe_ids) {
     const KeyFrame* k = keyframe(id);
     if (!k) continue;
     for (Id point : k->points) {
-      if (point != kNoId) seen.insert(point);
+      if (point != kNoId) seen.push_back(point);
     }
   }
-  return {seen.begin(), seen.end()};
+  std::sort(seen.begin(), seen.end());
+  seen.erase(std::unique(seen.begin(), seen.end()), seen.end());
+  return seen;
 }
 
 std::vector<PlaceCandidate> Map::place_candidates(const BowVector& bow, const PlaceQueryOptions& options,

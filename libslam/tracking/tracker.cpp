@@ -106,15 +106,22 @@ std::size_t Tracker::match_reference(TrackingFrame& frame, const Map& map, std::
 }
 
 std::set<Id> Tracker::local_keyframes(const Map& map, const std::vector<Id>& matched) const {
-  std::map<Id, int> votes;
+  std::vector<Id> seen_by;  // one entry per observation of a matched point (sorted and counted: no per-vote node)
   for (Id id : matched) {
     const MapPoint* p = id == kNoId ? nullptr : map.point(id);
     if (!p) continue;
-    for (const auto& observation : p->observations) ++votes[observation.first];
+    for (const auto& observation : p->observations) seen_by.push_back(observation.first);
+  }
+  std::sort(seen_by.begin(), seen_by.end());
+  std::vector<std::pair<Id, int>> voters;  // keyframe, matched points it sees; in id order
+  for (std::size_t i = 0; i < seen_by.size();) {
+    std::size_t j = i;
+    while (j < seen_by.size() && seen_by[j] == seen_by[i]) ++j;
+    voters.emplace_back(seen_by[i], static_cast<int>(j - i));
+    i = j;
   }
   // Strongest first (most matched points; ties by id, so runs repeat): every keyframe that sees a
   // matched point comes before any neighbour, and the cap cuts the weakest.
-  std::vector<std::pair<Id, int>> voters(votes.begin(), votes.end());
   std::stable_sort(voters.begin(), voters.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
   const std::size_t cap = options_.local_map_keyframes > 0 ? static_cast<std::size_t>(options_.local_map_keyframes)
                                                            : std::numeric_limits<std::size_t>::max();
