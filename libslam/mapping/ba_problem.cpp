@@ -6,7 +6,40 @@
 
 namespace sp {
 
-BaProblem collect_ba_problem(const Map& map, std::vector<Id> local, const std::vector<double>& scales) {
+namespace {
+
+// The keyframes outside `local` that see `points`, at most `max_fixed` of them (0: all): those that
+// see the most of the points, ascending ids.
+std::vector<Id> fixed_observers(const Map& map, const std::vector<Id>& local, const std::vector<Id>& points,
+                                std::size_t max_fixed) {
+  std::vector<Id> observers;
+  for (Id p : points) {
+    for (const auto& observation : map.point(p)->observations) {
+      if (!std::binary_search(local.begin(), local.end(), observation.first)) observers.push_back(observation.first);
+    }
+  }
+  std::sort(observers.begin(), observers.end());
+  std::vector<std::pair<std::size_t, Id>> shared;  // (points seen, keyframe)
+  for (auto it = observers.begin(); it != observers.end();) {
+    const auto end = std::upper_bound(it, observers.end(), *it);
+    shared.emplace_back(static_cast<std::size_t>(end - it), *it);
+    it = end;
+  }
+  if (max_fixed > 0 && shared.size() > max_fixed) {
+    std::stable_sort(shared.begin(), shared.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    shared.resize(max_fixed);
+  }
+  std::vector<Id> fixed;
+  fixed.reserve(shared.size());
+  for (const auto& entry : shared) fixed.push_back(entry.second);
+  std::sort(fixed.begin(), fixed.end());
+  return fixed;
+}
+
+}  // namespace
+
+BaProblem collect_ba_problem(const Map& map, std::vector<Id> local, const std::vector<double>& scales,
+                             std::size_t max_fixed) {
   BaProblem problem;
   problem.local_ids = std::move(local);
   std::sort(problem.local_ids.begin(), problem.local_ids.end());
@@ -17,15 +50,7 @@ BaProblem collect_ba_problem(const Map& map, std::vector<Id> local, const std::v
     }
   }
   problem.point_ids.assign(point_set.begin(), point_set.end());
-  std::set<Id> fixed_set;
-  for (Id p : problem.point_ids) {
-    for (const auto& observation : map.point(p)->observations) {
-      if (!std::binary_search(problem.local_ids.begin(), problem.local_ids.end(), observation.first)) {
-        fixed_set.insert(observation.first);
-      }
-    }
-  }
-  problem.fixed_ids.assign(fixed_set.begin(), fixed_set.end());
+  problem.fixed_ids = fixed_observers(map, problem.local_ids, problem.point_ids, max_fixed);
   const Id first = map.keyframes().begin()->first;
   std::map<Id, std::size_t> pose_index;
   for (Id id : problem.local_ids) {
@@ -42,7 +67,7 @@ BaProblem collect_ba_problem(const Map& map, std::vector<Id> local, const std::v
     problem.points.push_back(p->position);
     for (const auto& [kf, keypoint] : p->observations) {
       const KeyFrame* k = map.keyframe(kf);
-      if (!k) continue;
+      if (!k || pose_index.count(kf) == 0) continue;  // a fixed observer over the cap
       const auto i = static_cast<std::size_t>(keypoint);
       Measurement m;
       m.uv = k->features.undistorted[i];

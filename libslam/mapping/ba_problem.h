@@ -20,9 +20,15 @@ struct BaProblem {
 };
 
 // Under the map's shared lock: the keyframes `local` (optimised, except the map's first keyframe,
-// which anchors the gauge), every point they observe, and every other keyframe that sees those
+// which anchors the gauge), every point they observe, and the other keyframes that see those
 // points, held fixed. `scales`: the pyramid's per-level scales (measurement sigmas).
-BaProblem collect_ba_problem(const Map& map, std::vector<Id> local, const std::vector<double>& scales);
+// `max_fixed` > 0 keeps only that many fixed keyframes: those that see the most of the window's
+// points (ties: the older keyframe); the observations of the others are left out. A fixed
+// keyframe only pulls on points (its pose does not move), so on a place visited again, where
+// every lap's keyframes see the window's points, the cap bounds the residuals without leaving
+// any point unconstrained (each is seen by a keyframe of the window). 0: every observer.
+BaProblem collect_ba_problem(const Map& map, std::vector<Id> local, const std::vector<double>& scales,
+                             std::size_t max_fixed = 0);
 
 // Under the map's exclusive lock: the solved poses of the optimised keyframes and the solved points
 // (their statistics updated), the outlier observations removed and points left without any

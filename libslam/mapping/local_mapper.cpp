@@ -253,11 +253,13 @@ std::size_t LocalMapper::local_ba(Id keyframe, Map& map, const std::atomic<bool>
     std::vector<Id> window{keyframe};
     for (Id other : map.best_covisible(keyframe, static_cast<std::size_t>(options_.ba_window - 1)))
       window.push_back(other);
-    problem = collect_ba_problem(map, std::move(window), scales_);
+    problem = collect_ba_problem(map, std::move(window), scales_, static_cast<std::size_t>(options_.ba_max_fixed));
     corrections = map.corrections();
   }
   if (problem.observations.empty()) return 0;
   const BaResult result = bundle_adjust(problem.poses, problem.points, problem.observations, model_, BaOptions{}, stop);
+  stats.ba = {problem.local_ids.size(), problem.fixed_ids.size(), problem.point_ids.size(), problem.observations.size(),
+              result.stats.iterations};
   const ExclusiveLock lock(map.mutex(), stats.exclusive);
   // A loop correction or global BA moved the map meanwhile: this result belongs to the old frame.
   if (map.corrections() != corrections) return 0;

@@ -37,13 +37,23 @@
 
 namespace sp {
 
+// The size of one local BA (run.json `keyframes[].ba`): what its time grows with.
+struct BaSize {
+  std::size_t keyframes = 0;  // optimised
+  std::size_t fixed = 0;      // keyframes that see the window's points, held fixed
+  std::size_t points = 0;
+  std::size_t observations = 0;  // residuals
+  int iterations = 0;            // solver iterations over both passes
+};
+
 struct MappingStats {
   std::size_t culled_points = 0;
   std::size_t new_points = 0;
   std::size_t fused = 0;
   std::size_t ba_outliers = 0;
   std::size_t culled_keyframes = 0;
-  double ba_ms = 0.0;   // time in local bundle adjustment
+  double ba_ms = 0.0;  // time in local bundle adjustment
+  BaSize ba;
   LockTimes shared;     // the map's shared lock (the searches, collecting the BA window)
   LockTimes exclusive;  // the map's exclusive lock (applying searches and culling, BA write-back)
   double cpu_ms = 0.0;  // CPU time of the mapping thread for this keyframe

@@ -17,8 +17,11 @@ struct MappingOptions {
   double triangulation_ratio = 0.6;     // descriptor ratio test for triangulation matches
   double max_parallax_cosine = 0.9998;  // rays closer than ~1.1 deg do not triangulate
   int ba_window = 10;                   // keyframes optimised by local BA (the newest covisible ones)
-  double redundant_fraction = 0.9;      // keyframe culling: share of redundant points
-  int redundant_observers = 3;          // ... seen by at least this many other keyframes
+  // Keyframes local BA holds fixed, at most (those seeing most of the window's points; 0: every
+  // keyframe that sees them): bounds BA's work on places visited again (mapping/ba_problem.h).
+  int ba_max_fixed = 0;
+  double redundant_fraction = 0.9;  // keyframe culling: share of redundant points
+  int redundant_observers = 3;      // ... seen by at least this many other keyframes
 
   template <class V>
   void visit(V& v) {
@@ -31,6 +34,8 @@ struct MappingOptions {
     v("triangulation_ratio", triangulation_ratio, Spec("ratio test for triangulation matches").range(0.1, 1.0));
     v("max_parallax_cosine", max_parallax_cosine, Spec("largest cosine between rays to triangulate").range(0.0, 1.0));
     v("ba_window", ba_window, Spec("keyframes optimised by local BA").range(1, 100));
+    v("ba_max_fixed", ba_max_fixed,
+      Spec("keyframes local BA holds fixed, at most (most shared points first; 0: all)").range(0, 1000));
     v("redundant_fraction", redundant_fraction, Spec("share of redundant points to cull a keyframe").range(0.0, 1.0));
     v("redundant_observers", redundant_observers, Spec("other keyframes that make a point redundant").range(1, 100));
   }

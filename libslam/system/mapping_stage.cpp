@@ -30,6 +30,11 @@ void MappingStage::process(const KeyframeJob& job, const std::atomic<bool>* newe
   record.ba_outliers = stats.ba_outliers;
   record.culled_keyframes = stats.culled_keyframes;
   record.ba_ms = stats.ba_ms;
+  record.ba_keyframes = stats.ba.keyframes;
+  record.ba_fixed = stats.ba.fixed;
+  record.ba_points = stats.ba.points;
+  record.ba_observations = stats.ba.observations;
+  record.ba_iterations = stats.ba.iterations;
   record.shared_lock = stats.shared;
   record.exclusive_lock = stats.exclusive;
   record.cpu_ms = stats.cpu_ms;

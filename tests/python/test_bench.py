@@ -250,6 +250,43 @@ def test_timing_prints_percentiles_per_window_and_names_bad_input(tmp_path, caps
         timing.timing_table([tmp_path], None, None)
     with pytest.raises(StillpointError, match="--windows must be >= 1"):
         timing.timing_table([run], 0, None)
+    with pytest.raises(StillpointError, match="no keyframe records"):
+        timing.timing_table([run], None, None, keyframes=True)
+
+
+def test_timing_of_keyframes_windows_local_mapping_by_frame(tmp_path, capsys):
+    from stillpoint.cli import timing
+
+    run = tmp_path / "run"
+    run.mkdir()
+    records = [
+        {
+            "frame": f,
+            "times_ms": {"ba": 10.0 * n, "total": 12.0 * n},
+            "ba": {"fixed": n, "observations": 100 * n},
+        }
+        for n, f in enumerate([0, 3, 7, 12, 25])
+    ]
+    (run / "run.json").write_text(json.dumps({"frames": [], "keyframes": records}))
+    rows = timing.timing_table([run], 10, ["ba_ms", "ba_fixed"], keyframes=True)
+    # frames 0-9: keyframes 0, 1, 2; 10-19: keyframe 3; 20-29: keyframe 4
+    assert [(row[1], row[2], row[3]) for row in rows] == [
+        ("0-9", "ba_ms", 10.0),
+        ("0-9", "ba_fixed", 1.0),
+        ("10-19", "ba_ms", 30.0),
+        ("10-19", "ba_fixed", 3.0),
+        ("20-29", "ba_ms", 40.0),
+        ("20-29", "ba_fixed", 4.0),
+    ]
+    assert timing.show([run], None, ["ba_observations"], keyframes=True) == 0
+    out = capsys.readouterr().out
+    assert "0-25" in out and "200" in out  # the median of 0, 100, ..., 400
+    with pytest.raises(StillpointError, match="no stage ba_points; the run has ba_ms, total_ms, ba_fixed"):
+        timing.timing_table([run], None, ["ba_points"], keyframes=True)
+    records[2].pop("ba")
+    (run / "run.json").write_text(json.dumps({"frames": [], "keyframes": records}))
+    with pytest.raises(StillpointError, match="do not all have the same fields"):
+        timing.timing_table([run], None, None, keyframes=True)
 
 
 def test_damaged_json_beside_a_run_is_named_not_a_traceback(tmp_path):

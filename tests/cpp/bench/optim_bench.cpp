@@ -4,10 +4,15 @@
 //   build/tests/bench_optim [--benchmark_repetitions=5 --benchmark_report_aggregates_only=true]
 // The problem: 450 observations (a tracked frame's local-map matches), 3 in 4 with depth, 1 px
 // noise, 10 % outliers, starting 0.5 deg and 1 cm off.
+// Local BA (optim/bundle_adjustment.h) at the size the 3000-frame route's last lap gives it
+// (run.json keyframes[].ba): 10 keyframes optimised, 20 fixed, 1600 points, each seen by 5 of the
+// 30, 3 in 4 with depth, 1 px noise, 5 % outliers, the optimised poses 0.3 deg and 1 cm off and
+// the points 2 cm.
 #include <benchmark/benchmark.h>
 
 #include <random>
 
+#include "optim/bundle_adjustment.h"
 #include "optim/pose_optimizer.h"
 #include "support/ceres_pose_reference.h"
 
@@ -60,6 +65,60 @@ void BM_PoseCeres(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_PoseCeres)->Unit(benchmark::kMicrosecond);
+
+struct BaInput {
+  std::vector<sp::BaPose> poses;
+  std::vector<Eigen::Vector3d> points;
+  std::vector<sp::BaObservation> observations;
+};
+
+BaInput local_ba_problem() {
+  constexpr int kOptimised = 10, kFixed = 20, kPoints = 1600, kObserversPerPoint = 5;
+  constexpr double kSpacing = 0.1;                                        // [m] between keyframes
+  constexpr double kPoseRotation = 0.3 * 3.14159265358979323846 / 180.0;  // [rad]
+  constexpr double kPoseTranslation = 0.01, kPointOffset = 0.02;          // [m]
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> xy(-2.0, 2.0), z(2.0, 6.0), uniform(0.0, 1.0), pixel(0.0, 640.0);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  std::uniform_int_distribution<int> first_observer(0, kOptimised + kFixed - kObserversPerPoint);
+  BaInput input;
+  std::vector<sp::SE3> truth;
+  for (int k = 0; k < kOptimised + kFixed; ++k) {
+    truth.push_back(sp::se3_from_translation_quaternion({-kSpacing * k, 0.0, 0.0}, Eigen::Quaterniond::Identity()));
+    sp::SE3 start = truth.back();
+    if (k < kOptimised) {
+      const Eigen::Matrix<double, 6, 1> off =
+          (Eigen::Matrix<double, 6, 1>() << kPoseRotation * noise(rng), kPoseRotation * noise(rng),
+           kPoseRotation * noise(rng), kPoseTranslation * noise(rng), kPoseTranslation * noise(rng),
+           kPoseTranslation * noise(rng))
+              .finished();
+      start = sp::se3_exp(off) * start;
+    }
+    input.poses.push_back({start, k >= kOptimised});
+  }
+  for (int n = 0; n < kPoints; ++n) {
+    const Eigen::Vector3d X(xy(rng) + kSpacing * (kOptimised + kFixed) / 2.0, xy(rng), z(rng));
+    input.points.push_back(X + kPointOffset * Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+    const int first = n % 2 == 0 ? static_cast<int>(n / 2 % kOptimised) : first_observer(rng);
+    for (int k = first; k < first + kObserversPerPoint; ++k) {
+      double predicted[3];
+      sp::project(kModel, truth[static_cast<std::size_t>(k)] * X, 3, predicted, nullptr);
+      sp::Measurement m{{predicted[0] + noise(rng), predicted[1] + noise(rng)}, -1.0, 1.0};
+      if (uniform(rng) < kDepthShare) m.right_u = predicted[2] + noise(rng);
+      if (uniform(rng) < kOutlierShare / 2.0) m.uv = {pixel(rng), 0.75 * pixel(rng)};
+      input.observations.push_back({static_cast<std::size_t>(k), static_cast<std::size_t>(n), m});
+    }
+  }
+  return input;
+}
+
+void BM_LocalBa(benchmark::State& state) {
+  const BaInput input = local_ba_problem();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(sp::bundle_adjust(input.poses, input.points, input.observations, kModel));
+  }
+}
+BENCHMARK(BM_LocalBa)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -2,6 +2,7 @@
 
 #include <random>
 
+#include "mapping/ba_problem.h"
 #include "mapping/local_mapper.h"
 #include "support/synthetic_world.h"
 
@@ -297,6 +298,41 @@ TEST(LocalMapper, LocalBundleAdjustmentRecoversAPerturbedKeyframe) {
   EXPECT_LT(testing::translation_error(solved, truth), 1e-4);
   EXPECT_LT(testing::rotation_error_deg(solved, truth), 0.01);
   EXPECT_TRUE(scene.map.keyframe(scene.k0)->T_cw.isApprox(SE3::Identity()));
+}
+
+// Six keyframes: 4 and 5 (the BA window) see every point; outside it 0 and 1 see the first half,
+// 2 and 3 the first quarter.
+bool fewer_points_further_out(int k, int i, int) {
+  if (k >= 4) return true;
+  return i < (k <= 1 ? kPoints / 2 : kPoints / 4);
+}
+
+// The cap on fixed keyframes keeps those that see most of the window's points (ties: the older),
+// leaves out the observations of the others and keeps every point of the window.
+TEST(BaProblem, CapsTheFixedKeyframesAtThoseSharingMostPoints) {
+  const std::vector<double> scales{1.0, 1.2, 1.44};
+  Map map;
+  fill_redundant_map(map, 6, scales, fewer_points_further_out);
+  const BaProblem all = collect_ba_problem(map, {5, 4}, scales);
+  EXPECT_EQ(all.local_ids, (std::vector<Id>{4, 5}));
+  EXPECT_EQ(all.fixed_ids, (std::vector<Id>{0, 1, 2, 3}));
+  EXPECT_EQ(all.observations.size(), std::size_t{2 * kPoints + 2 * kPoints / 2 + 2 * kPoints / 4});
+  const BaProblem three = collect_ba_problem(map, {5, 4}, scales, 3);
+  EXPECT_EQ(three.fixed_ids, (std::vector<Id>{0, 1, 2}));
+  EXPECT_EQ(three.observations.size(), std::size_t{2 * kPoints + 2 * kPoints / 2 + kPoints / 4});
+  const BaProblem one = collect_ba_problem(map, {5, 4}, scales, 1);
+  EXPECT_EQ(one.fixed_ids, (std::vector<Id>{0}));
+  EXPECT_EQ(one.point_ids.size(), std::size_t{kPoints});
+  EXPECT_EQ(one.poses.size(), 3u);
+  for (const BaObservation& o : one.observations) {
+    const Id keyframe = one.observation_keys[static_cast<std::size_t>(&o - one.observations.data())].second;
+    EXPECT_NE(keyframe, 1);
+    EXPECT_NE(keyframe, 2);
+    EXPECT_NE(keyframe, 3);
+    EXPECT_LT(o.pose, one.poses.size());
+  }
+  EXPECT_TRUE(one.poses.back().fixed);
+  EXPECT_FALSE(one.poses.front().fixed);
 }
 
 }  // namespace
