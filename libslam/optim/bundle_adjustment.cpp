@@ -4,6 +4,8 @@
 
 #include <cmath>
 
+#include "optim/schur_ba.h"
+
 namespace sp {
 
 namespace {
@@ -62,12 +64,41 @@ ceres::Solver::Summary solve(std::vector<PoseBlock>& poses, std::vector<Eigen::V
   return summary;
 }
 
-void add_pass(const ceres::Solver::Summary& summary, bool first, BaSolveStats& stats) {
-  stats.iterations += static_cast<int>(summary.iterations.size()) - 1;  // the first entry is the start
-  const bool converged = summary.termination_type == ceres::CONVERGENCE;
-  stats.converged = first ? converged : stats.converged && converged;
-  if (first) stats.initial_cost = summary.initial_cost;
-  stats.final_cost = summary.final_cost;
+BaPassStats pass_stats(const ceres::Solver::Summary& summary) {
+  return {static_cast<int>(summary.iterations.size()) - 1,  // the first entry is the start
+          summary.termination_type == ceres::CONVERGENCE, summary.initial_cost, summary.final_cost};
+}
+
+void add_pass(const BaPassStats& pass, bool first, BaSolveStats& stats) {
+  stats.iterations += pass.iterations;
+  stats.converged = first ? pass.converged : stats.converged && pass.converged;
+  if (first) stats.initial_cost = pass.initial_cost;
+  stats.final_cost = pass.final_cost;
+}
+
+// One pass by the solver the problem's size calls for (bundle_adjustment.h).
+BaPassStats run_pass(std::vector<PoseBlock>& poses, std::vector<Eigen::Vector3d>& points,
+                     const std::vector<BaPose>& input, const std::vector<BaObservation>& observations,
+                     const std::vector<bool>& outlier, const ProjectionModel& model, int iterations, bool robust,
+                     const BaOptions& options, const std::atomic<bool>* stop) {
+  int optimised = 0;
+  for (const BaPose& p : input) optimised += p.fixed ? 0 : 1;
+  if (optimised > options.dense_max_poses) {
+    return pass_stats(solve(poses, points, input, observations, outlier, model, iterations, robust, options, stop));
+  }
+  std::vector<SE3> window;
+  std::vector<bool> fixed;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    window.push_back(block_to_pose(poses[i].data()));
+    fixed.push_back(input[i].fixed);
+  }
+  BaPassSettings settings;
+  settings.max_iterations = iterations;
+  settings.huber_mono = robust ? options.chi2_mono : 0.0;
+  settings.huber_stereo = robust ? options.chi2_stereo : 0.0;
+  const BaPassStats stats = schur_ba_pass(window, fixed, points, observations, outlier, model, settings, stop);
+  for (std::size_t i = 0; i < poses.size(); ++i) poses[i] = pose_to_block(window[i]);
+  return stats;
 }
 
 }  // namespace
@@ -82,8 +113,9 @@ BaResult bundle_adjust(const std::vector<BaPose>& input, const std::vector<Eigen
   std::vector<bool> outlier(observations.size(), false);
   BaSolveStats stats;
   if (!observations.empty()) {
-    add_pass(solve(poses, points, input, observations, outlier, model, options.first_iterations, true, options, stop),
-             true, stats);
+    add_pass(
+        run_pass(poses, points, input, observations, outlier, model, options.first_iterations, true, options, stop),
+        true, stats);
     for (std::size_t i = 0; i < observations.size(); ++i) {
       const BaObservation& o = observations[i];
       const double threshold = o.measurement.stereo() ? options.chi2_stereo : options.chi2_mono;
@@ -91,7 +123,7 @@ BaResult bundle_adjust(const std::vector<BaPose>& input, const std::vector<Eigen
     }
     if (!(stop && stop->load())) {
       add_pass(
-          solve(poses, points, input, observations, outlier, model, options.second_iterations, false, options, stop),
+          run_pass(poses, points, input, observations, outlier, model, options.second_iterations, false, options, stop),
           false, stats);
     } else {
       stats.converged = false;

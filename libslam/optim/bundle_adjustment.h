@@ -1,6 +1,10 @@
 #pragma once
 // Bundle adjustment over keyframe poses and points (local BA): plain structs in, refined values
-// and outlier flags out, so the optimiser knows nothing of the map.
+// and outlier flags out, so the optimiser knows nothing of the map. A problem with at most
+// `BaOptions::dense_max_poses` optimised poses (local BA's window, a welding BA, the global BA
+// of a map that size) is solved by our own Schur-complement Levenberg-Marquardt with a dense
+// reduced system (optim/schur_ba.h), a larger one by Ceres's sparse Schur solver; the same
+// residuals, losses, schedule and tolerances either way.
 //
 // Pass 1 (`first_iterations`) with a Huber loss at sqrt(chi-square 95%); then observations whose
 // squared error exceeds the quantile are flagged as outliers and dropped; pass 2
@@ -29,6 +33,10 @@ struct BaOptions {
   int second_iterations = 10;
   double chi2_mono = kChi2Mono95;
   double chi2_stereo = kChi2Stereo95;
+  // Problems with at most this many optimised poses are solved by optim/schur_ba.h (a dense
+  // reduced system of 6 per pose); larger ones by Ceres (sparse). 0: always Ceres. Measured
+  // (bench_optim BM_LocalBa*): ours 5.8x faster at 10 poses, 2.6x at 150, level at 300.
+  int dense_max_poses = 200;
 };
 
 // How the solver's passes ended: a pass that stops at its iteration cap has not converged (its

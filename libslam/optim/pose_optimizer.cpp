@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "core/error.h"
+#include "optim/trust_region.h"
 
 namespace sp {
 
@@ -15,31 +16,12 @@ namespace {
 using Vector6 = Eigen::Matrix<double, kPoseTangent, 1>;
 using Matrix6 = Eigen::Matrix<double, kPoseTangent, kPoseTangent>;
 
-constexpr double kMinDepth = 1e-6;  // [m] a point at or behind the camera gives no residual (as reprojection.cpp)
-
-// The residual of one observation at a pose, (model - measured) / sigma, and its tangent Jacobian
-// (reprojection.h: left perturbation, rotation first). False when the point is behind the camera.
+// The residual of one observation at a pose (reprojection.h).
 template <int kRows>
 bool residual_at(const Eigen::Matrix3d& R, const Eigen::Vector3d& t, const PoseObservation& observation,
                  const ProjectionModel& model, Eigen::Matrix<double, kRows, 1>& r,
                  Eigen::Matrix<double, kRows, kPoseTangent>* J) {
-  const Eigen::Vector3d p = R * observation.point_w + t;
-  if (p.z() < kMinDepth) return false;
-  const Measurement& m = observation.measurement;
-  double prediction[3];
-  Eigen::Matrix<double, kRows, 3, Eigen::RowMajor> J_p;
-  project(model, p, kRows, prediction, J ? J_p.data() : nullptr);
-  const double weight = 1.0 / m.sigma;
-  r(0) = weight * (prediction[0] - m.uv.x());
-  r(1) = weight * (prediction[1] - m.uv.y());
-  if constexpr (kRows == 3) r(2) = weight * (prediction[2] - m.right_u);
-  if (J) {
-    Eigen::Matrix3d minus_skew;
-    minus_skew << 0, p.z(), -p.y(), -p.z(), 0, p.x(), p.y(), -p.x(), 0;  // -[p]x
-    J->template leftCols<3>() = weight * J_p * minus_skew;
-    J->template rightCols<3>() = weight * J_p;
-  }
-  return true;
+  return tangent_residual<kRows>(R, t, observation.point_w, observation.measurement, model, r, J);
 }
 
 // The squared residual of an observation; infinity behind the camera.
@@ -53,20 +35,6 @@ double squared_error(const Eigen::Matrix3d& R, const Eigen::Vector3d& t, const P
   Eigen::Vector2d r;
   return residual_at<2>(R, t, observation, model, r, nullptr) ? r.squaredNorm()
                                                               : std::numeric_limits<double>::infinity();
-}
-
-// Huber's rho of a squared residual s with threshold delta^2 (Ceres's HuberLoss), and its
-// derivative, the weight of the residual in the normal equations (iteratively reweighted).
-struct Robust {
-  double rho = 0.0;
-  double weight = 1.0;
-};
-
-Robust huber(double s, double delta_squared) {
-  if (delta_squared <= 0.0 || s <= delta_squared) return {s, 1.0};
-  const double root = std::sqrt(s);
-  const double delta = std::sqrt(delta_squared);
-  return {2.0 * delta * root - delta_squared, delta / root};
 }
 
 // One round's problem: the observations in it, their robust thresholds (0 = none) and the prior.
@@ -137,19 +105,6 @@ class RoundProblem {
   double mono_threshold_ = 0.0, stereo_threshold_ = 0.0;
 };
 
-// Levenberg-Marquardt with Ceres's trust-region schedule and tolerances (the solver this replaces):
-// the step solves (H + D / radius) delta = -g with D = diag(H) clamped, a step is taken when it
-// achieves at least a small share of the decrease its quadratic model predicts, and the radius
-// grows or shrinks with that share.
-struct TrustRegion {
-  static constexpr double kInitialRadius = 1e4;
-  static constexpr double kMinRelativeDecrease = 1e-3;
-  static constexpr double kMinDiagonal = 1e-6, kMaxDiagonal = 1e32;
-  static constexpr double kFunctionTolerance = 1e-6;
-  static constexpr double kGradientTolerance = 1e-10;
-  static constexpr double kParameterTolerance = 1e-8;
-};
-
 // The pose with its rotation made orthonormal again (through the unit quaternion, as the pose
 // blocks of the other optimisers): the product of many updates, and a caller's extrapolated pose,
 // drift from a rotation.
@@ -160,13 +115,12 @@ void solve_round(const RoundProblem& problem, SE3& T, int max_iterations) {
   Vector6 g;
   std::optional<double> cost = problem.evaluate(T, &H, &g);
   if (!cost) return;  // cannot happen: the round leaves out points behind the camera
-  double radius = TrustRegion::kInitialRadius;
-  double decrease_factor = 2.0;
+  TrustRegionRadius region;
   for (int iteration = 0; iteration < max_iterations; ++iteration) {
     if (g.lpNorm<Eigen::Infinity>() <= TrustRegion::kGradientTolerance) return;
     const Vector6 diagonal = H.diagonal().cwiseMax(TrustRegion::kMinDiagonal).cwiseMin(TrustRegion::kMaxDiagonal);
     Matrix6 damped = H;
-    damped.diagonal() += diagonal / radius;
+    damped.diagonal() += diagonal / region.radius();
     const Vector6 step = -damped.ldlt().solve(g);
     const double predicted = -(g.dot(step) + 0.5 * step.dot(H * step));
     const SE3 candidate = orthonormal(se3_exp(step) * T);
@@ -174,15 +128,13 @@ void solve_round(const RoundProblem& problem, SE3& T, int max_iterations) {
         step.allFinite() ? problem.evaluate(candidate, nullptr, nullptr) : std::nullopt;
     const double relative = candidate_cost && predicted > 0.0 ? (*cost - *candidate_cost) / predicted : -1.0;
     if (relative < TrustRegion::kMinRelativeDecrease) {
-      radius /= decrease_factor;
-      decrease_factor *= 2.0;
+      region.reject();
       continue;
     }
     const double pose_size = pose_to_block(T).norm();
     const double decrease = *cost - *candidate_cost;
     T = candidate;
-    radius = radius / std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * relative - 1.0, 3));
-    decrease_factor = 2.0;
+    region.accept(relative);
     if (step.norm() <= TrustRegion::kParameterTolerance * (pose_size + TrustRegion::kParameterTolerance)) return;
     if (decrease <= TrustRegion::kFunctionTolerance * *cost) return;
     cost = problem.evaluate(T, &H, &g);
@@ -211,7 +163,7 @@ PoseResult optimize_pose(const SE3& initial_T_cw, const std::vector<PoseObservat
     std::size_t count = 0;
     for (std::size_t i = 0; i < observations.size(); ++i) {
       // a point behind the camera at the round's start stays out of the round (an outlier)
-      used[i] = inlier[i] && (R * observations[i].point_w + t).z() >= kMinDepth;
+      used[i] = inlier[i] && (R * observations[i].point_w + t).z() >= kMinResidualDepth;
       count += used[i] ? 1 : 0;
     }
     if (count == 0) break;

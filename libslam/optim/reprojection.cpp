@@ -6,33 +6,26 @@ namespace sp {
 
 namespace {
 
-constexpr double kMinDepth = 1e-6;  // [m] points at or behind the camera give no valid residual
-
+// A Ceres residual on a pose block: tangent_residual (reprojection.h), its 6 pose columns written
+// into the block's 7 (the 7th is zero, se3_manifold.h).
 template <int kRows>
 bool evaluate(const ProjectionModel& model, const Measurement& measurement, const double* pose,
               const Eigen::Vector3d& point, double* residuals, double* pose_jacobian, double* point_jacobian) {
   const SE3 T_cw = block_to_pose(pose);
-  const Eigen::Vector3d p = T_cw * point;
-  if (p.z() < kMinDepth) return false;
-  double prediction[3];
-  Eigen::Matrix<double, kRows, 3, Eigen::RowMajor> J_p;
-  project(model, p, kRows, prediction, J_p.data());
-  const double weight = 1.0 / measurement.sigma;
-  residuals[0] = weight * (prediction[0] - measurement.uv.x());
-  residuals[1] = weight * (prediction[1] - measurement.uv.y());
-  if (kRows == 3) residuals[2] = weight * (prediction[2] - measurement.right_u);
+  Eigen::Matrix<double, kRows, 1> r;
+  Eigen::Matrix<double, kRows, kPoseTangent> J_pose;
+  Eigen::Matrix<double, kRows, 3> J_point;
+  if (!tangent_residual<kRows>(T_cw.linear(), T_cw.translation(), point, measurement, model, r,
+                               pose_jacobian ? &J_pose : nullptr, point_jacobian ? &J_point : nullptr)) {
+    return false;
+  }
+  Eigen::Map<Eigen::Matrix<double, kRows, 1>>{residuals} = r;
   if (pose_jacobian) {
     Eigen::Map<Eigen::Matrix<double, kRows, kPoseAmbient, Eigen::RowMajor>> J(pose_jacobian);
-    Eigen::Matrix3d minus_skew;
-    minus_skew << 0, p.z(), -p.y(), -p.z(), 0, p.x(), p.y(), -p.x(), 0;  // -[p]x
-    J.setZero();
-    J.template leftCols<3>() = weight * J_p * minus_skew;
-    J.template middleCols<3>(3) = weight * J_p;
+    J.template leftCols<kPoseTangent>() = J_pose;
+    J.col(kPoseTangent).setZero();
   }
-  if (point_jacobian) {
-    Eigen::Map<Eigen::Matrix<double, kRows, 3, Eigen::RowMajor>> J(point_jacobian);
-    J = weight * J_p * T_cw.linear();
-  }
+  if (point_jacobian) Eigen::Map<Eigen::Matrix<double, kRows, 3, Eigen::RowMajor>>{point_jacobian} = J_point;
   return true;
 }
 

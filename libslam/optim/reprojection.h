@@ -37,6 +37,37 @@ struct Measurement {
 // rows = 2 (mono) or 3 (stereo); jacobian_p: rows x 3, row-major.
 void project(const ProjectionModel& model, const Eigen::Vector3d& p, int rows, double* prediction, double* jacobian_p);
 
+// The residual of one observation of the world point X at the pose (R, t) = T_cw, and its
+// Jacobians in the tangent space (6 columns, rotation first) and by the point (3 columns), each
+// only when asked for. False when the point is at or behind the camera (no residual). For our own
+// solvers (optim/pose_optimizer.cpp, optim/schur_ba.cpp), which keep R and t as they go.
+inline constexpr double kMinResidualDepth = 1e-6;  // [m]
+
+template <int kRows>
+bool tangent_residual(const Eigen::Matrix3d& R, const Eigen::Vector3d& t, const Eigen::Vector3d& X,
+                      const Measurement& m, const ProjectionModel& model, Eigen::Matrix<double, kRows, 1>& r,
+                      Eigen::Matrix<double, kRows, kPoseTangent>* J_pose,
+                      Eigen::Matrix<double, kRows, 3>* J_point = nullptr) {
+  const Eigen::Vector3d p = R * X + t;
+  if (p.z() < kMinResidualDepth) return false;
+  double prediction[3];
+  Eigen::Matrix<double, kRows, 3, Eigen::RowMajor> J_p;
+  const bool jacobians = J_pose || J_point;
+  project(model, p, kRows, prediction, jacobians ? J_p.data() : nullptr);
+  const double weight = 1.0 / m.sigma;
+  r(0) = weight * (prediction[0] - m.uv.x());
+  r(1) = weight * (prediction[1] - m.uv.y());
+  if constexpr (kRows == 3) r(2) = weight * (prediction[2] - m.right_u);
+  if (J_pose) {
+    Eigen::Matrix3d minus_skew;
+    minus_skew << 0, p.z(), -p.y(), -p.z(), 0, p.x(), p.y(), -p.x(), 0;  // -[p]x
+    J_pose->template leftCols<3>() = weight * J_p * minus_skew;
+    J_pose->template rightCols<3>() = weight * J_p;
+  }
+  if (J_point) *J_point = weight * J_p * R;
+  return true;
+}
+
 template <int kRows>
 class ReprojectionResidual final : public ceres::SizedCostFunction<kRows, kPoseAmbient, 3> {
  public:

@@ -7,7 +7,8 @@
 // Local BA (optim/bundle_adjustment.h) at the size the 3000-frame route's last lap gives it
 // (run.json keyframes[].ba): 10 keyframes optimised, 20 fixed, 1600 points, each seen by 5 of the
 // 30, 3 in 4 with depth, 1 px noise, 5 % outliers, the optimised poses 0.3 deg and 1 cm off and
-// the points 2 cm.
+// the points 2 cm: our window solver (optim/schur_ba.h) against Ceres's (BaOptions::dense_max_poses
+// 0), on the same problem.
 #include <benchmark/benchmark.h>
 
 #include <random>
@@ -72,21 +73,24 @@ struct BaInput {
   std::vector<sp::BaObservation> observations;
 };
 
-BaInput local_ba_problem() {
-  constexpr int kOptimised = 10, kFixed = 20, kPoints = 1600, kObserversPerPoint = 5;
+// optimised: the poses solved (10: local BA; more: a global BA's size), with twice as many fixed
+// and 160 points per optimised pose.
+BaInput local_ba_problem(int optimised) {
+  constexpr int kObserversPerPoint = 5, kPointsPerPose = 160;
+  const int keyframes = 3 * optimised, points = kPointsPerPose * optimised;
   constexpr double kSpacing = 0.1;                                        // [m] between keyframes
   constexpr double kPoseRotation = 0.3 * 3.14159265358979323846 / 180.0;  // [rad]
   constexpr double kPoseTranslation = 0.01, kPointOffset = 0.02;          // [m]
   std::mt19937 rng(13);
   std::uniform_real_distribution<double> xy(-2.0, 2.0), z(2.0, 6.0), uniform(0.0, 1.0), pixel(0.0, 640.0);
   std::normal_distribution<double> noise(0.0, 1.0);
-  std::uniform_int_distribution<int> first_observer(0, kOptimised + kFixed - kObserversPerPoint);
+  std::uniform_int_distribution<int> first_observer(0, keyframes - kObserversPerPoint);
   BaInput input;
   std::vector<sp::SE3> truth;
-  for (int k = 0; k < kOptimised + kFixed; ++k) {
+  for (int k = 0; k < keyframes; ++k) {
     truth.push_back(sp::se3_from_translation_quaternion({-kSpacing * k, 0.0, 0.0}, Eigen::Quaterniond::Identity()));
     sp::SE3 start = truth.back();
-    if (k < kOptimised) {
+    if (k < optimised) {
       const Eigen::Matrix<double, 6, 1> off =
           (Eigen::Matrix<double, 6, 1>() << kPoseRotation * noise(rng), kPoseRotation * noise(rng),
            kPoseRotation * noise(rng), kPoseTranslation * noise(rng), kPoseTranslation * noise(rng),
@@ -94,12 +98,14 @@ BaInput local_ba_problem() {
               .finished();
       start = sp::se3_exp(off) * start;
     }
-    input.poses.push_back({start, k >= kOptimised});
+    input.poses.push_back({start, k >= optimised});
   }
-  for (int n = 0; n < kPoints; ++n) {
-    const Eigen::Vector3d X(xy(rng) + kSpacing * (kOptimised + kFixed) / 2.0, xy(rng), z(rng));
+  for (int n = 0; n < points; ++n) {
+    // every other point is seen first by an optimised keyframe, the rest anywhere; each lies
+    // in front of the middle of its observers
+    const int first = n % 2 == 0 ? n / 2 % optimised : first_observer(rng);
+    const Eigen::Vector3d X(xy(rng) + kSpacing * (first + kObserversPerPoint / 2.0), xy(rng), z(rng));
     input.points.push_back(X + kPointOffset * Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
-    const int first = n % 2 == 0 ? static_cast<int>(n / 2 % kOptimised) : first_observer(rng);
     for (int k = first; k < first + kObserversPerPoint; ++k) {
       double predicted[3];
       sp::project(kModel, truth[static_cast<std::size_t>(k)] * X, 3, predicted, nullptr);
@@ -112,13 +118,23 @@ BaInput local_ba_problem() {
   return input;
 }
 
-void BM_LocalBa(benchmark::State& state) {
-  const BaInput input = local_ba_problem();
+void local_ba(benchmark::State& state, sp::BaOptions options) {
+  const BaInput input = local_ba_problem(static_cast<int>(state.range(0)));
+  options.dense_max_poses = options.dense_max_poses == 0 ? 0 : static_cast<int>(state.range(0));
   for (auto _ : state) {
-    benchmark::DoNotOptimize(sp::bundle_adjust(input.poses, input.points, input.observations, kModel));
+    benchmark::DoNotOptimize(sp::bundle_adjust(input.poses, input.points, input.observations, kModel, options));
   }
 }
-BENCHMARK(BM_LocalBa)->Unit(benchmark::kMillisecond);
+
+void BM_LocalBaWindow(benchmark::State& state) { local_ba(state, sp::BaOptions{}); }
+BENCHMARK(BM_LocalBaWindow)->ArgName("optimised")->Arg(10)->Arg(64)->Arg(150)->Arg(300)->Unit(benchmark::kMillisecond);
+
+void BM_LocalBaCeres(benchmark::State& state) {
+  sp::BaOptions options;
+  options.dense_max_poses = 0;
+  local_ba(state, options);
+}
+BENCHMARK(BM_LocalBaCeres)->ArgName("optimised")->Arg(10)->Arg(64)->Arg(150)->Arg(300)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -300,42 +300,98 @@ TEST(Triangulation, RecoversPointsWithinNoise) {
   EXPECT_GT(parallax_cosine(T1, T2, Eigen::Vector3d(0, 0, 100)), 0.99999);
 }
 
-TEST(BundleAdjustment, PerturbedScenePullsBackToTheTruth) {
+// Five keyframes (two fixed: the gauge) seeing 200 points, half with depth, 0.5 px noise, a few
+// gross outliers; the free keyframes 2 cm / ~1 deg off, the points 5 cm.
+struct BaScene {
+  std::vector<SE3> truth;
+  std::vector<Eigen::Vector3d> points_truth, points_start;
+  std::vector<BaObservation> observations;
+  std::vector<BaPose> poses;
+};
+
+BaScene perturbed_scene() {
   std::mt19937 rng(12);
   std::uniform_real_distribution<double> xy(-2.0, 2.0), z(3.0, 7.0);
   std::normal_distribution<double> pixel_noise(0.0, 0.5), pose_noise(0.0, 0.02), point_noise(0.0, 0.05);
   constexpr int kKeyframes = 5;
-  std::vector<SE3> truth;
-  truth.reserve(kKeyframes);
+  BaScene scene;
   for (int k = 0; k < kKeyframes; ++k) {
-    truth.push_back(se3_from_translation_quaternion(
+    scene.truth.push_back(se3_from_translation_quaternion(
         {-0.15 * k, 0.02 * k, 0.0}, Eigen::Quaterniond(Eigen::AngleAxisd(0.03 * k, Eigen::Vector3d::UnitY()))));
   }
-  std::vector<Eigen::Vector3d> points_truth, points_start;
-  std::vector<BaObservation> observations;
   for (int i = 0; i < 200; ++i) {
     const Eigen::Vector3d X(xy(rng), xy(rng), z(rng));
-    points_truth.push_back(X);
-    points_start.push_back(X + Eigen::Vector3d(point_noise(rng), point_noise(rng), point_noise(rng)));
-    for (std::size_t k = 0; k < truth.size(); ++k) {
+    scene.points_truth.push_back(X);
+    scene.points_start.push_back(X + Eigen::Vector3d(point_noise(rng), point_noise(rng), point_noise(rng)));
+    for (std::size_t k = 0; k < scene.truth.size(); ++k) {
       double predicted[3];
-      project(kModel, truth[k] * X, 3, predicted, nullptr);
+      project(kModel, scene.truth[k] * X, 3, predicted, nullptr);
       const bool stereo = i % 2 == 0;
       Measurement m{{predicted[0] + pixel_noise(rng), predicted[1] + pixel_noise(rng)},
                     stereo ? predicted[2] + pixel_noise(rng) : -1.0,
                     1.0};
       if (i % 37 == 0 && k == 3) m.uv += Eigen::Vector2d(40.0, -30.0);  // a few gross outliers
-      observations.push_back({k, static_cast<std::size_t>(i), m});
+      scene.observations.push_back({k, static_cast<std::size_t>(i), m});
     }
   }
-  std::vector<BaPose> poses;
-  for (std::size_t k = 0; k < truth.size(); ++k) {
+  for (std::size_t k = 0; k < scene.truth.size(); ++k) {
     const SE3 noisy = se3_exp((Eigen::Matrix<double, 6, 1>() << pose_noise(rng), pose_noise(rng), pose_noise(rng),
                                pose_noise(rng), pose_noise(rng), pose_noise(rng))
                                   .finished()) *
-                      truth[k];
-    poses.push_back({k < 2 ? truth[k] : noisy, k < 2});  // two fixed keyframes anchor the gauge
+                      scene.truth[k];
+    scene.poses.push_back({k < 2 ? scene.truth[k] : noisy, k < 2});  // two fixed keyframes anchor the gauge
   }
+  return scene;
+}
+
+BaOptions with_ceres() {
+  BaOptions options;
+  options.dense_max_poses = 0;
+  return options;
+}
+
+// Our window solver (optim/schur_ba.h) against Ceres's on the same problem, under local BA's
+// schedule: the same start cost, an end cost at least as low, the same outliers, and the same
+// minimum up to where the two stop on Ceres's function tolerance (a relative decrease below 1e-6:
+// Ceres after 5 iterations here, ours after 7 at a cost lower by 1e-8 of it; poses within 1e-4
+// deg and 1e-5 m of each other, points within 0.1 mm).
+TEST(BundleAdjustment, TheWindowSolverFindsTheMinimumCeresFinds) {
+  const BaScene scene = perturbed_scene();
+  const BaResult ours = bundle_adjust(scene.poses, scene.points_start, scene.observations, kModel);
+  const BaResult ceres = bundle_adjust(scene.poses, scene.points_start, scene.observations, kModel, with_ceres());
+  EXPECT_NEAR(ours.stats.initial_cost, ceres.stats.initial_cost, 1e-9 * ceres.stats.initial_cost);
+  EXPECT_LE(ours.stats.final_cost, ceres.stats.final_cost * (1.0 + 1e-6));
+  EXPECT_TRUE(ours.stats.converged);
+  for (std::size_t k = 0; k < scene.poses.size(); ++k) {
+    EXPECT_LT((ours.poses[k].translation() - ceres.poses[k].translation()).norm(), 2e-5) << k;
+    EXPECT_LT(rotation_deg(ours.poses[k], ceres.poses[k]), 3e-4) << k;
+  }
+  double largest = 0.0;
+  for (std::size_t i = 0; i < scene.points_start.size(); ++i) {
+    largest = std::max(largest, (ours.points[i] - ceres.points[i]).norm());
+  }
+  EXPECT_LT(largest, 2e-4);
+  EXPECT_EQ(ours.outlier, ceres.outlier);
+}
+
+// A point behind a camera at the start leaves the pass (an outlier) instead of failing it.
+TEST(BundleAdjustment, TheWindowSolverLeavesOutAPointBehindTheCamera) {
+  BaScene scene = perturbed_scene();
+  scene.points_start[5] = Eigen::Vector3d(0.0, 0.0, -3.0);
+  const BaResult result = bundle_adjust(scene.poses, scene.points_start, scene.observations, kModel);
+  for (std::size_t o = 0; o < scene.observations.size(); ++o) {
+    if (scene.observations[o].point == 5) {
+      EXPECT_TRUE(result.outlier[o]) << o;
+    }
+  }
+  for (std::size_t k = 2; k < scene.truth.size(); ++k) {
+    EXPECT_LT((result.poses[k].translation() - scene.truth[k].translation()).norm(), 0.01) << k;
+  }
+}
+
+TEST(BundleAdjustment, PerturbedScenePullsBackToTheTruth) {
+  const BaScene scene = perturbed_scene();
+  const auto& [truth, points_truth, points_start, observations, poses] = scene;
   const BaResult result = bundle_adjust(poses, points_start, observations, kModel);
   for (std::size_t k = 2; k < truth.size(); ++k) {
     EXPECT_LT((result.poses[k].translation() - truth[k].translation()).norm(), 0.01) << k;
