@@ -103,6 +103,7 @@ struct KeyframeRecord {
   std::size_t queue = 0;  // keyframes still waiting for local mapping when this one started
   std::size_t culled_points = 0, new_points = 0, fused = 0, ba_outliers = 0, culled_keyframes = 0;
   double ba_ms = 0, total_ms = 0;
+  double cull_points_ms = 0, triangulate_ms = 0, fuse_ms = 0, connections_ms = 0, cull_keyframes_ms = 0;
   std::size_t ba_keyframes = 0, ba_fixed = 0, ba_points = 0, ba_observations = 0;  // local BA's size
   int ba_iterations = 0;
   LockTimes shared_lock, exclusive_lock;  // the map's locks, waited for and held

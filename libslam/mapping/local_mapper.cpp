@@ -38,6 +38,7 @@ MappingStats LocalMapper::process(Id keyframe, Map& map, const std::atomic<bool>
   MappingStats stats;
   const double cpu_start = thread_cpu_ms();
   std::vector<Id> neighbours;
+  Stopwatch step;
   {
     const ExclusiveLock lock(map.mutex(), stats.exclusive);
     const KeyFrame* k = map.keyframe(keyframe);
@@ -49,16 +50,20 @@ MappingStats LocalMapper::process(Id keyframe, Map& map, const std::atomic<bool>
     stats.culled_points = cull_points(keyframe, map);
     neighbours = map.best_covisible(keyframe, static_cast<std::size_t>(options_.triangulation_neighbours));
   }
+  stats.cull_points_ms = step.lap_milliseconds();
   for (Id neighbour : neighbours) stats.new_points += triangulate_with(keyframe, neighbour, map, stats);
+  stats.triangulate_ms = step.lap_milliseconds();
   stats.fused = fuse(keyframe, neighbours, map, stats);
+  stats.fuse_ms = step.lap_milliseconds();
   {
     const ExclusiveLock lock(map.mutex(), stats.exclusive);
     if (map.keyframe(keyframe)) map.update_connections(keyframe);
   }
-  const Stopwatch ba_time;
+  stats.connections_ms = step.lap_milliseconds();
   stats.ba_outliers = local_ba(keyframe, map, stop, stats);
-  stats.ba_ms = ba_time.milliseconds();
+  stats.ba_ms = step.lap_milliseconds();
   stats.culled_keyframes = cull_keyframes(keyframe, map, stats);
+  stats.cull_keyframes_ms = step.lap_milliseconds();
   stats.cpu_ms = thread_cpu_ms() - cpu_start;
   return stats;
 }

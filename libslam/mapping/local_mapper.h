@@ -53,6 +53,9 @@ struct MappingStats {
   std::size_t ba_outliers = 0;
   std::size_t culled_keyframes = 0;
   double ba_ms = 0.0;  // time in local bundle adjustment
+  // time in the other steps (each including its lock waits): recent-point culling, triangulation
+  // with the neighbours, fusion, the covisibility update, keyframe culling
+  double cull_points_ms = 0.0, triangulate_ms = 0.0, fuse_ms = 0.0, connections_ms = 0.0, cull_keyframes_ms = 0.0;
   BaSize ba;
   LockTimes shared;     // the map's shared lock (the searches, collecting the BA window)
   LockTimes exclusive;  // the map's exclusive lock (applying searches and culling, BA write-back)

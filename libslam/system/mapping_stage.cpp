@@ -30,6 +30,11 @@ void MappingStage::process(const KeyframeJob& job, const std::atomic<bool>* newe
   record.ba_outliers = stats.ba_outliers;
   record.culled_keyframes = stats.culled_keyframes;
   record.ba_ms = stats.ba_ms;
+  record.cull_points_ms = stats.cull_points_ms;
+  record.triangulate_ms = stats.triangulate_ms;
+  record.fuse_ms = stats.fuse_ms;
+  record.connections_ms = stats.connections_ms;
+  record.cull_keyframes_ms = stats.cull_keyframes_ms;
   record.ba_keyframes = stats.ba.keyframes;
   record.ba_fixed = stats.ba.fixed;
   record.ba_points = stats.ba.points;

@@ -125,10 +125,18 @@ def assert_time_accounting(run: dict) -> None:
         assert frame["locks"]["shared"]["hold_ms"] > 0.0  # every tracked frame estimates under it
         for lock in frame["locks"].values():
             assert 0.0 <= lock["longest_hold_ms"] <= lock["hold_ms"]
+    mapping_steps = ("cull_points", "triangulate", "fuse", "connections", "ba", "cull_keyframes")
     for keyframe in run["keyframes"]:
         assert keyframe["cpu_ms"] > 0.0 and keyframe["times_ms"]["exclusive_hold"] > 0.0
         exclusive = keyframe["locks"]["exclusive"]
         assert 0.0 < exclusive["longest_hold_ms"] <= exclusive["hold_ms"]
+        times = keyframe["times_ms"]
+        assert all(times[step] >= 0.0 for step in mapping_steps)
+        assert sum(times[step] for step in mapping_steps) <= times["total"] + slack_ms
+    # local BA's size: the window and what it solved (the first keyframe has no BA to run)
+    sizes = [keyframe["ba"] for keyframe in run["keyframes"][1:]]
+    assert all(size["keyframes"] >= 1 and size["points"] > 0 for size in sizes)
+    assert all(size["observations"] >= size["points"] and size["iterations"] >= 1 for size in sizes)
     cpu = run["summary"]["cpu_seconds"]
     assert {"main", "process"} <= set(cpu) and cpu["process"] >= cpu["main"] > 0.0
     assert sum(v for k, v in cpu.items() if k != "process") <= cpu["process"] * 1.01

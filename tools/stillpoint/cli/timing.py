@@ -110,7 +110,7 @@ def show(
 ) -> int:
     rows = timing_table(runs, window, stages, keyframes)
     unit = "" if keyframes else " ms"  # keyframe quantities carry their unit in the name
-    span = "keyframes of frames" if keyframes else "frames"
+    span = "keyframes from frames" if keyframes else "frames"
     headers = ["run", span, "stage", *(f"{name}{unit}" for name in PERCENTILES)]
     print(format_table(headers, rows, style, digits=4), end="")
     return 0
