@@ -225,29 +225,39 @@ void Map::update_connections(Id keyframe_id) {
 bool Map::neighbours_linked_without(Id keyframe_id, int min_shared) const {
   const KeyFrame* k = keyframe(keyframe_id);
   if (!k || k->covisible.size() < 2) return true;
-  std::map<Id, std::size_t> index;  // neighbour -> its slot
-  for (const auto& [other, weight] : k->covisible) index.emplace(other, index.size());
+  // neighbour -> its slot, by id (keyframe ids are dense: a table is cheaper than a search per
+  // observation, the inner loop below, over many laps' observers)
+  constexpr std::size_t kNoSlot = static_cast<std::size_t>(-1);
+  const Id largest = std::max(keyframes_.rbegin()->first, k->covisible.rbegin()->first);
+  std::vector<std::size_t> slot_of(static_cast<std::size_t>(largest) + 1, kNoSlot);
+  std::vector<Id> neighbours;
+  for (const auto& [other, weight] : k->covisible) {
+    slot_of[static_cast<std::size_t>(other)] = neighbours.size();
+    neighbours.push_back(other);
+  }
+  const std::size_t count = neighbours.size();
   // Points shared by each pair of neighbours, the erased keyframe's observations aside.
-  std::vector<std::vector<int>> shared(index.size(), std::vector<int>(index.size(), 0));
-  for (const auto& [other, slot] : index) {
-    const KeyFrame* o = keyframe(other);
+  std::vector<std::vector<int>> shared(count, std::vector<int>(count, 0));
+  for (std::size_t slot = 0; slot < count; ++slot) {
+    const KeyFrame* o = keyframe(neighbours[slot]);
     if (!o) continue;
     for (Id point_id : o->points) {
       const MapPoint* p = point_id == kNoId ? nullptr : point(point_id);
       if (!p) continue;
       for (const auto& entry : p->observations) {
-        const auto it = index.find(entry.first);
-        if (it != index.end() && it->second > slot) ++shared[slot][it->second];
+        const auto observer = static_cast<std::size_t>(entry.first);
+        const std::size_t other = observer < slot_of.size() ? slot_of[observer] : kNoSlot;
+        if (other != kNoSlot && other > slot) ++shared[slot][other];
       }
     }
   }
-  std::vector<bool> reached(index.size(), false);
+  std::vector<bool> reached(count, false);
   std::vector<std::size_t> frontier = {0};
   reached[0] = true;
   while (!frontier.empty()) {
     const std::size_t a = frontier.back();
     frontier.pop_back();
-    for (std::size_t b = 0; b < index.size(); ++b) {
+    for (std::size_t b = 0; b < count; ++b) {
       const int weight = a < b ? shared[a][b] : shared[b][a];
       if (!reached[b] && weight >= min_shared) {
         reached[b] = true;

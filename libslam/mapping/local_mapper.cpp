@@ -307,6 +307,7 @@ bool LocalMapper::is_redundant(Id candidate, const Map& map) const {
       if (other == candidate) continue;
       const KeyFrame* o = map.keyframe(other);
       if (o && o->features.keypoints[static_cast<std::size_t>(keypoint)].octave <= level + 1) ++observers;
+      if (observers >= options_.redundant_observers) break;  // enough: the rest cannot change it
     }
     redundant += observers >= options_.redundant_observers ? 1 : 0;
   }
