@@ -236,36 +236,46 @@ bool Map::neighbours_linked_without(Id keyframe_id, int min_shared) const {
     neighbours.push_back(other);
   }
   const std::size_t count = neighbours.size();
-  // Points shared by each pair of neighbours, the erased keyframe's observations aside.
-  std::vector<std::vector<int>> shared(count, std::vector<int>(count, 0));
-  for (std::size_t slot = 0; slot < count; ++slot) {
+  // Points shared by each pair of neighbours, the erased keyframe's observations aside: row `slot`
+  // holds, for every later slot, the points of neighbour `slot` that it sees too. Rows are counted
+  // when the search needs them, and the search ends once every neighbour is reached, so a well
+  // linked window (the usual case) counts one or two rows instead of all of them.
+  std::vector<std::vector<int>> shared(count);
+  const auto row = [&](std::size_t slot) -> const std::vector<int>& {
+    std::vector<int>& counts = shared[slot];
+    if (!counts.empty()) return counts;
+    counts.assign(count, 0);
     const KeyFrame* o = keyframe(neighbours[slot]);
-    if (!o) continue;
+    if (!o) return counts;
     for (Id point_id : o->points) {
       const MapPoint* p = point_id == kNoId ? nullptr : point(point_id);
       if (!p) continue;
       for (const auto& entry : p->observations) {
         const auto observer = static_cast<std::size_t>(entry.first);
         const std::size_t other = observer < slot_of.size() ? slot_of[observer] : kNoSlot;
-        if (other != kNoSlot && other > slot) ++shared[slot][other];
+        if (other != kNoSlot && other > slot) ++counts[other];
       }
     }
-  }
+    return counts;
+  };
   std::vector<bool> reached(count, false);
   std::vector<std::size_t> frontier = {0};
   reached[0] = true;
-  while (!frontier.empty()) {
+  std::size_t unreached = count - 1;
+  while (!frontier.empty() && unreached > 0) {
     const std::size_t a = frontier.back();
     frontier.pop_back();
     for (std::size_t b = 0; b < count; ++b) {
-      const int weight = a < b ? shared[a][b] : shared[b][a];
-      if (!reached[b] && weight >= min_shared) {
+      if (reached[b]) continue;
+      const int weight = a < b ? row(a)[b] : row(b)[a];
+      if (weight >= min_shared) {
         reached[b] = true;
         frontier.push_back(b);
+        --unreached;
       }
     }
   }
-  return std::all_of(reached.begin(), reached.end(), [](bool r) { return r; });
+  return unreached == 0;
 }
 
 void Map::erase_keyframe(Id keyframe_id) {
