@@ -12,7 +12,7 @@ Id Map::add_keyframe(KeyFrame keyframe) {
   const Id id = keyframe.id;
   if (!keyframe.bow.empty()) places_.add(id, keyframe.bow);
   awaiting_ += keyframe.awaiting_mask ? 1 : 0;
-  keyframes_.emplace(id, std::move(keyframe));
+  keyframes_.put(id, std::move(keyframe));
   return id;
 }
 
@@ -21,13 +21,13 @@ void Map::restore_keyframe(KeyFrame keyframe) {
   keyframe.awaiting_mask = false;  // a loaded map's keyframes await nothing
   if (!keyframe.bow.empty()) places_.add(id, keyframe.bow);
   next_keyframe_ = std::max(next_keyframe_, id + 1);
-  keyframes_[id] = std::move(keyframe);
+  keyframes_.put(id, std::move(keyframe));
 }
 
 void Map::restore_point(MapPoint point) {
   const Id id = point.id;
   next_point_ = std::max(next_point_, id + 1);
-  points_[id] = std::move(point);
+  points_.put(id, std::move(point));
 }
 
 void Map::set_next_ids(Id next_keyframe, Id next_point) {
@@ -38,35 +38,30 @@ void Map::set_next_ids(Id next_keyframe, Id next_point) {
 Id Map::add_point(MapPoint point) {
   point.id = next_point_++;
   const Id id = point.id;
-  points_.emplace(id, std::move(point));
+  points_.put(id, std::move(point));
   return id;
 }
 
-KeyFrame* Map::keyframe(Id id) {
-  const auto it = keyframes_.find(id);
-  return it == keyframes_.end() ? nullptr : &it->second;
-}
-MapPoint* Map::point(Id id) {
-  const auto it = points_.find(id);
-  return it == points_.end() ? nullptr : &it->second;
-}
-const KeyFrame* Map::keyframe(Id id) const {
-  const auto it = keyframes_.find(id);
-  return it == keyframes_.end() ? nullptr : &it->second;
-}
-// Sorted and made unique in one vector: a std::set here allocated a node per point, for every
-// tracked frame (the local map of 20 keyframes names ~2,000 points several times each).
+KeyFrame* Map::keyframe(Id id) { return keyframes_.find(id); }
+MapPoint* Map::point(Id id) { return points_.find(id); }
+const KeyFrame* Map::keyframe(Id id) const { return keyframes_.find(id); }
+// Each point once by a flag per point id (ids are dense), then only the distinct ones sorted: the
+// local map of 20 keyframes names ~2,000 points ~10 times each, and sorting every mention was
+// a tenth of tracking's local-map search.
 std::vector<Id> Map::points_seen_by(const std::set<Id>& keyframe_ids) const {
+  std::vector<bool> listed(static_cast<std::size_t>(next_point_), false);
   std::vector<Id> seen;
   for (Id id : keyframe_ids) {
     const KeyFrame* k = keyframe(id);
     if (!k) continue;
     for (Id point : k->points) {
-      if (point != kNoId) seen.push_back(point);
+      // (an id outside 0..next_point_ names no point: skipped like an erased one)
+      if (point < 0 || point >= next_point_ || listed[static_cast<std::size_t>(point)]) continue;
+      listed[static_cast<std::size_t>(point)] = true;
+      seen.push_back(point);
     }
   }
   std::sort(seen.begin(), seen.end());
-  seen.erase(std::unique(seen.begin(), seen.end()), seen.end());
   return seen;
 }
 
@@ -76,10 +71,7 @@ std::vector<PlaceCandidate> Map::place_candidates(const BowVector& bow, const Pl
       bow, [this](KeyframeId k, std::size_t count) { return best_covisible(k, count); }, options, excluded);
 }
 
-const MapPoint* Map::point(Id id) const {
-  const auto it = points_.find(id);
-  return it == points_.end() ? nullptr : &it->second;
-}
+const MapPoint* Map::point(Id id) const { return points_.find(id); }
 
 bool Map::add_observation(Id point_id, Id keyframe_id, int keypoint) {
   MapPoint* p = point(point_id);
@@ -228,7 +220,7 @@ bool Map::neighbours_linked_without(Id keyframe_id, int min_shared) const {
   // neighbour -> its slot, by id (keyframe ids are dense: a table is cheaper than a search per
   // observation, the inner loop below, over many laps' observers)
   constexpr std::size_t kNoSlot = static_cast<std::size_t>(-1);
-  const Id largest = std::max(keyframes_.rbegin()->first, k->covisible.rbegin()->first);
+  const Id largest = std::max(keyframes_.entries().rbegin()->first, k->covisible.rbegin()->first);
   std::vector<std::size_t> slot_of(static_cast<std::size_t>(largest) + 1, kNoSlot);
   std::vector<Id> neighbours;
   for (const auto& [other, weight] : k->covisible) {
@@ -403,7 +395,7 @@ MapRemap Map::absorb(Map& other, const SE3& T_this_other) {
     moved.loop_edges = std::move(loop_edges);
     if (!moved.bow.empty()) places_.add(moved.id, moved.bow);
     awaiting_ += moved.awaiting_mask ? 1 : 0;
-    keyframes_.emplace(moved.id, std::move(moved));
+    keyframes_.put(moved.id, std::move(moved));
   }
   for (auto& [old_id, p] : other.points_) {
     MapPoint moved = std::move(p);
@@ -420,7 +412,7 @@ MapRemap Map::absorb(Map& other, const SE3& T_this_other) {
     }
     moved.descriptor_views = std::move(views);
     moved.first_keyframe = remapped(remap.keyframes, moved.first_keyframe);
-    points_.emplace(moved.id, std::move(moved));
+    points_.put(moved.id, std::move(moved));
   }
   other.keyframes_.clear();
   other.points_.clear();

@@ -2,12 +2,11 @@
 // The map: keyframes and map points, owned here and nowhere else, referred to by integer ids.
 //
 // Ownership is settled in one place: the Map holds every KeyFrame and MapPoint by value in
-// id-ordered containers (std::map), and every cross-reference (a keyframe's map points, a point's
-// observations, covisibility edges, the spanning tree) is an id. Iteration is therefore in id
-// order and runs repeat exactly; a culled entity is erased once and its memory is freed.
-// Thread use: the tracking thread reads while local mapping writes; both go through the Map's
-// shared mutex, held only for the short copy-in / write-back steps (see system/), never while
-// optimising.
+// id-ordered containers (IdTable: a std::map plus a lookup table by id), and every cross-reference (a keyframe's map
+// points, a point's observations, covisibility edges, the spanning tree) is an id. Iteration is therefore in id order
+// and runs repeat exactly; a culled entity is erased once and its memory is freed. Thread use: the tracking thread
+// reads while local mapping writes; both go through the Map's shared mutex, held only for the short copy-in /
+// write-back steps (see system/), never while optimising.
 #include <Eigen/Core>
 #include <cstdint>
 #include <deque>
@@ -24,6 +23,7 @@
 #include "core/timestamp.h"
 #include "feature/measurements.h"
 #include "feature/orb_extractor.h"
+#include "map/id_table.h"
 #include "place/keyframe_database.h"
 
 namespace sp {
@@ -150,8 +150,8 @@ class Map {
   MapPoint* point(Id id);
   const KeyFrame* keyframe(Id id) const;
   const MapPoint* point(Id id) const;
-  const std::map<Id, KeyFrame>& keyframes() const { return keyframes_; }
-  const std::map<Id, MapPoint>& points() const { return points_; }
+  const std::map<Id, KeyFrame>& keyframes() const { return keyframes_.entries(); }
+  const std::map<Id, MapPoint>& points() const { return points_.entries(); }
   // The `count` keyframes sharing most points with `id`, best first (ties by id).
   std::vector<Id> best_covisible(Id id, std::size_t count) const;
   // Whether the keyframe's covisible neighbours would still be joined to each other, through
@@ -176,9 +176,9 @@ class Map {
   std::shared_mutex& mutex() const { return mutex_; }
 
  private:
-  std::map<Id, KeyFrame> keyframes_;
+  IdTable<KeyFrame> keyframes_;
   std::size_t awaiting_ = 0;  // keyframes with awaiting_mask
-  std::map<Id, MapPoint> points_;
+  IdTable<MapPoint> points_;
   KeyframeDatabase places_;
   Id next_keyframe_ = 0;
   Id next_point_ = 0;

@@ -343,8 +343,19 @@ void load_atlas(const std::filesystem::path& path, const MapContext& expected, A
   std::deque<Map> maps(count);
   for (Map& map : maps) {
     const Id next_keyframe = r.get<std::int64_t>(), next_point = r.get<std::int64_t>();
-    for (std::size_t n = r.get_size(1); n > 0; --n) map.restore_keyframe(get_keyframe(r, version));
-    for (std::size_t n = r.get_size(1); n > 0; --n) map.restore_point(get_point(r));
+    if (next_keyframe < 0 || next_point < 0) r.fail("negative next keyframe or point id");
+    for (std::size_t n = r.get_size(1); n > 0; --n) {
+      KeyFrame k = get_keyframe(r, version);
+      if (k.id < 0 || k.id >= next_keyframe)
+        r.fail("keyframe id " + std::to_string(k.id) + " outside 0.." + std::to_string(next_keyframe - 1));
+      map.restore_keyframe(std::move(k));
+    }
+    for (std::size_t n = r.get_size(1); n > 0; --n) {
+      MapPoint p = get_point(r);
+      if (p.id < 0 || p.id >= next_point)
+        r.fail("point id " + std::to_string(p.id) + " outside 0.." + std::to_string(next_point - 1));
+      map.restore_point(std::move(p));
+    }
     map.set_next_ids(next_keyframe, next_point);
   }
   if (!r.done()) r.fail("unexpected data after the last map");

@@ -106,20 +106,24 @@ std::size_t Tracker::match_reference(TrackingFrame& frame, const Map& map, std::
 }
 
 std::set<Id> Tracker::local_keyframes(const Map& map, const std::vector<Id>& matched) const {
-  std::vector<Id> seen_by;  // one entry per observation of a matched point (sorted and counted: no per-vote node)
+  // Matched points per keyframe, counted in a table by keyframe id (ids are dense): late in a long
+  // run a matched point has dozens of observers, and sorting every observation cost more than
+  // the counting.
+  std::vector<int> votes(static_cast<std::size_t>(map.next_ids().first), 0);
+  std::vector<Id> voted;
   for (Id id : matched) {
     const MapPoint* p = id == kNoId ? nullptr : map.point(id);
     if (!p) continue;
-    for (const auto& observation : p->observations) seen_by.push_back(observation.first);
+    for (const auto& observation : p->observations) {
+      const Id k = observation.first;
+      if (k < 0 || k >= static_cast<Id>(votes.size())) continue;
+      if (votes[static_cast<std::size_t>(k)]++ == 0) voted.push_back(k);
+    }
   }
-  std::sort(seen_by.begin(), seen_by.end());
+  std::sort(voted.begin(), voted.end());
   std::vector<std::pair<Id, int>> voters;  // keyframe, matched points it sees; in id order
-  for (std::size_t i = 0; i < seen_by.size();) {
-    std::size_t j = i;
-    while (j < seen_by.size() && seen_by[j] == seen_by[i]) ++j;
-    voters.emplace_back(seen_by[i], static_cast<int>(j - i));
-    i = j;
-  }
+  voters.reserve(voted.size());
+  for (Id k : voted) voters.emplace_back(k, votes[static_cast<std::size_t>(k)]);
   // Strongest first (most matched points; ties by id, so runs repeat): every keyframe that sees a
   // matched point comes before any neighbour, and the cap cuts the weakest.
   std::stable_sort(voters.begin(), voters.end(), [](const auto& a, const auto& b) { return a.second > b.second; });

@@ -171,5 +171,29 @@ TEST(MapFile, Version1FilesLoadWithoutLoopEdges) {
   EXPECT_EQ(bytes(dir / "again.spmap"), v2);  // saved again: the current version
 }
 
+// An entity id at or beyond the map's next id (a file written by something else) is refused by
+// name: the map indexes its entities by id, and such an id would name no slot.
+TEST(MapFile, AnIdBeyondTheMapsNextIdIsRefused) {
+  TempDir dir;
+  Atlas atlas;
+  atlas.active().add_keyframe(keyframe(0, 0.0));  // keyframe 0; next ids: keyframe 1, point 0
+  save_atlas(atlas, kContext, dir / "good.spmap");
+  std::string bad = bytes(dir / "good.spmap");
+  // map count 1, active map 0, next keyframe id 1, next point id 0, keyframe count 1, keyframe id 0
+  const std::int64_t fields[] = {1, 0, 1, 0, 1, 0};
+  const std::string pattern(reinterpret_cast<const char*>(fields), sizeof fields);
+  const std::size_t at = bad.find(pattern);
+  ASSERT_NE(at, std::string::npos);
+  ASSERT_EQ(bad.find(pattern, at + 1), std::string::npos);
+  bad[at + 16] = 0;  // next keyframe id 0: keyframe 0 is beyond it
+  bad = bad.substr(0, bad.size() - sizeof(std::uint64_t));
+  const std::uint64_t checksum = fnv1a(bad);
+  bad.append(reinterpret_cast<const char*>(&checksum), sizeof checksum);
+  write(dir / "bad.spmap", bad);
+  Atlas target;
+  const std::string error = error_of([&] { load_atlas(dir / "bad.spmap", kContext, target); });
+  EXPECT_NE(error.find("keyframe id 0 outside 0..-1"), std::string::npos) << error;
+}
+
 }  // namespace
 }  // namespace sp

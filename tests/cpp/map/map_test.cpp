@@ -217,6 +217,59 @@ TEST(Map, PointStatisticsFollowThePositionAndTheDescriptorFollowsTheViews) {
   EXPECT_TRUE(same(map.point(p)->descriptor, expected({keyframes[0], keyframes[1], keyframes[2]})));
 }
 
+// The table by id (map/id_table.h) follows every insertion, replacement and erasure, and a
+// pointer it gives stays valid while other entities come and go.
+TEST(IdTable, LookupsFollowPutReplaceEraseAndPointersStayValid) {
+  IdTable<int> table;
+  EXPECT_EQ(table.find(0), nullptr);
+  EXPECT_EQ(table.find(-1), nullptr);
+  table.put(0, 10);
+  int* first = table.find(0);
+  ASSERT_NE(first, nullptr);
+  for (int id = 1; id < 1000; ++id) table.put(id, 10 * id);
+  EXPECT_EQ(table.find(0), first);  // std::map nodes never move
+  EXPECT_EQ(*table.find(999), 9990);
+  EXPECT_EQ(table.find(1000), nullptr);
+  table.put(5, -5);  // replaced in place
+  EXPECT_EQ(*table.find(5), -5);
+  EXPECT_EQ(table.size(), 1000u);
+  for (int id = 0; id < 1000; id += 2) table.erase(id);
+  EXPECT_EQ(table.find(0), nullptr);
+  EXPECT_EQ(*table.find(1), 10);
+  EXPECT_EQ(table.size(), 500u);
+  EXPECT_EQ(table.entries().begin()->first, 1);  // iteration stays in id order
+  table.erase(12345);                            // an id never given: nothing happens
+  EXPECT_THROW(table.put(-2, 0), Error);
+  table.clear();
+  EXPECT_EQ(table.find(1), nullptr);
+  EXPECT_TRUE(table.empty());
+}
+
+// Map lookups after erasures and a merge find exactly the entities the map holds.
+TEST(Map, LookupsByIdFollowErasureAndAbsorb) {
+  Map map, other;
+  const Id k = map.add_keyframe(keyframe_with(2, 0.0));
+  const Id p = map.add_point(MapPoint{});
+  const Id q = map.add_point(MapPoint{});
+  map.add_observation(p, k, 0);
+  map.add_observation(q, k, 1);
+  map.erase_point(p);
+  EXPECT_EQ(map.point(p), nullptr);
+  EXPECT_EQ(map.point(q)->id, q);
+  EXPECT_EQ(map.points_seen_by({k}), std::vector<Id>{q});
+  const Id ok = other.add_keyframe(keyframe_with(1, 1.0));
+  const Id op = other.add_point(MapPoint{});
+  other.add_observation(op, ok, 0);
+  const MapRemap remap = map.absorb(other, SE3::Identity());
+  EXPECT_EQ(other.point(op), nullptr);
+  EXPECT_EQ(other.keyframe(ok), nullptr);
+  const Id moved_point = remap.points.at(op), moved_keyframe = remap.keyframes.at(ok);
+  ASSERT_NE(map.point(moved_point), nullptr);
+  EXPECT_EQ(map.point(moved_point)->id, moved_point);
+  EXPECT_EQ(map.keyframe(moved_keyframe)->id, moved_keyframe);
+  EXPECT_EQ(map.points_seen_by({k, moved_keyframe}), (std::vector<Id>{q, moved_point}));
+}
+
 TEST(Atlas, NewMapsKeepOldOnesValid) {
   Atlas atlas;
   Map& first = atlas.active();
