@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <map>
-#include <set>
 
 namespace sp {
 
@@ -19,13 +18,17 @@ std::vector<Id> fixed_observers(const Map& map, const std::vector<Id>& local, co
     }
   }
   std::sort(observers.begin(), observers.end());
+  if (max_fixed == 0) {  // every observer: no need to count what each sees
+    observers.erase(std::unique(observers.begin(), observers.end()), observers.end());
+    return observers;
+  }
   std::vector<std::pair<std::size_t, Id>> shared;  // (points seen, keyframe)
   for (auto it = observers.begin(); it != observers.end();) {
     const auto end = std::upper_bound(it, observers.end(), *it);
     shared.emplace_back(static_cast<std::size_t>(end - it), *it);
     it = end;
   }
-  if (max_fixed > 0 && shared.size() > max_fixed) {
+  if (shared.size() > max_fixed) {
     std::stable_sort(shared.begin(), shared.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
     shared.resize(max_fixed);
   }
@@ -43,13 +46,13 @@ BaProblem collect_ba_problem(const Map& map, std::vector<Id> local, const std::v
   BaProblem problem;
   problem.local_ids = std::move(local);
   std::sort(problem.local_ids.begin(), problem.local_ids.end());
-  std::set<Id> point_set;
   for (Id id : problem.local_ids) {
     for (Id p : map.keyframe(id)->points) {
-      if (p != kNoId && map.point(p)) point_set.insert(p);
+      if (p != kNoId && map.point(p)) problem.point_ids.push_back(p);
     }
   }
-  problem.point_ids.assign(point_set.begin(), point_set.end());
+  std::sort(problem.point_ids.begin(), problem.point_ids.end());
+  problem.point_ids.erase(std::unique(problem.point_ids.begin(), problem.point_ids.end()), problem.point_ids.end());
   problem.fixed_ids = fixed_observers(map, problem.local_ids, problem.point_ids, max_fixed);
   const Id first = map.keyframes().begin()->first;
   std::map<Id, std::size_t> pose_index;
@@ -67,13 +70,14 @@ BaProblem collect_ba_problem(const Map& map, std::vector<Id> local, const std::v
     problem.points.push_back(p->position);
     for (const auto& [kf, keypoint] : p->observations) {
       const KeyFrame* k = map.keyframe(kf);
-      if (!k || pose_index.count(kf) == 0) continue;  // a fixed observer over the cap
+      const auto pose = pose_index.find(kf);
+      if (!k || pose == pose_index.end()) continue;  // a fixed observer over the cap
       const auto i = static_cast<std::size_t>(keypoint);
       Measurement m;
       m.uv = k->features.undistorted[i];
       m.right_u = k->depth.has(i) ? k->depth.right_u[i] : -1.0;
       m.sigma = scales[static_cast<std::size_t>(k->features.keypoints[i].octave)];
-      problem.observations.push_back({pose_index[kf], n, m});
+      problem.observations.push_back({pose->second, n, m});
       problem.observation_keys.emplace_back(problem.point_ids[n], kf);
     }
   }
