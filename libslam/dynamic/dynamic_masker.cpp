@@ -21,12 +21,13 @@ DynamicMasker::DynamicMasker(const DynamicOptions& options, bool threaded, std::
       // Sync: every frame has its own mask, nothing to propagate.
       propagator_(options.policy == MaskPolicy::Sync ? MaskPropagation::None : options.propagation,
                   propagation_options(options)) {
-  if (options_.policy == MaskPolicy::Async && threaded) {
-    scheduler_ = std::make_unique<ThreadedScheduler>(*source_);
+  const bool async = options_.policy == MaskPolicy::Async;
+  const std::size_t interval = async ? static_cast<std::size_t>(options_.segment_interval_frames) : 1;
+  if (async && threaded) {
+    scheduler_ = std::make_unique<ThreadedScheduler>(*source_, interval);
   } else {
-    const std::size_t lag =
-        options_.policy == MaskPolicy::Async ? static_cast<std::size_t>(options_.sequential_lag_frames) : 0;
-    scheduler_ = std::make_unique<LaggedScheduler>(*source_, lag);
+    const std::size_t lag = async ? static_cast<std::size_t>(options_.sequential_lag_frames) : 0;
+    scheduler_ = std::make_unique<LaggedScheduler>(*source_, lag, interval);
   }
 }
 

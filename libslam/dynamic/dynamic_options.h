@@ -147,6 +147,7 @@ struct DynamicOptions {
   int dilation_px = 5;                                   // grow masks by this many pixels
   MaskPropagation propagation = MaskPropagation::Dense;  // async: how an older mask reaches the frame
   int sequential_lag_frames = 4;                         // async in --sequential runs: frames a mask arrives late
+  int segment_interval_frames = 1;                       // async: frames between the starts of two segmentations
   double async_margin_per_frame = 2.0;                   // async: an older mask grows this much per frame of age [px]
   bool hold_late_points = false;  // async: a keyframe's new points wait for its own segmentation (off: measured mixed)
   MotionCheckMode motion_check = MotionCheckMode::Off;  // judge masked regions moving or static
@@ -172,6 +173,10 @@ struct DynamicOptions {
       Spec("async policy in --sequential runs: a segmentation arrives this many frames after its frame "
            "(deterministic stand-in for the threaded lag; 4 = the 320 model's ~110 ms at 30 Hz)")
           .range(0, 1000));
+    v("segment_interval_frames", segment_interval_frames,
+      Spec("async: the segmentation worker starts a frame only this many frames after the last one it started "
+           "(1: whenever it is free; a keyframe's frame starts as soon as the worker is free)")
+          .range(1, 1000));
     v("async_margin_per_frame", async_margin_per_frame,
       Spec("async: an older mask grows by this many pixels per frame of its age").range(0.0, 50.0));
     v("hold_late_points", hold_late_points,

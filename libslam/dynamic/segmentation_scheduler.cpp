@@ -1,5 +1,7 @@
 #include "dynamic/segmentation_scheduler.h"
 
+#include <algorithm>
+
 #include "feature/grey_image.h"
 
 namespace sp {
@@ -9,10 +11,18 @@ FrameSegmentation segment_frame(MaskSourceBase& source, const FrameImage& frame)
   return FrameSegmentation{frame.index, source.segment(frame),
                            frame.grey.empty() ? grey_image(frame.image) : frame.grey};
 }
+
+// A free worker may start on `candidate`: the start-up frame and the one after it (the interval
+// counts between the worker's own runs: the start-up frame is waited for, so an interval no longer
+// than the worker's time changes nothing), a kept one, or one the interval allows.
+bool interval_allows(std::size_t starts, bool kept, std::size_t last_start, std::size_t interval,
+                     std::size_t candidate) {
+  return starts < 2 || kept || candidate >= last_start + interval;
+}
 }  // namespace
 
-LaggedScheduler::LaggedScheduler(MaskSourceBase& source, std::size_t lag_frames)
-    : source_(source), lag_frames_(lag_frames) {}
+LaggedScheduler::LaggedScheduler(MaskSourceBase& source, std::size_t lag_frames, std::size_t interval_frames)
+    : source_(source), lag_frames_(lag_frames), interval_frames_(std::max<std::size_t>(interval_frames, 1)) {}
 
 void LaggedScheduler::offer(const FrameImage& frame) {
   if (busy_ && frame.index >= release_at_) {
@@ -23,8 +33,16 @@ void LaggedScheduler::offer(const FrameImage& frame) {
     if (!keep_waiting_) waiting_ = frame;
     return;
   }
-  // The worker is free now: it starts on a kept frame, else on this (the newest) one.
-  const FrameImage& start = keep_waiting_ && waiting_ ? *waiting_ : frame;
+  // The worker is free now: it starts on a kept frame, else on this (the newest) one, once the
+  // interval allows.
+  const bool kept = keep_waiting_ && waiting_;
+  if (!interval_allows(starts_, kept, last_start_, interval_frames_, frame.index)) {
+    waiting_ = frame;
+    return;
+  }
+  const FrameImage& start = kept ? *waiting_ : frame;
+  last_start_ = start.index;
+  ++starts_;
   busy_ = segment_frame(source_, start);
   release_at_ = started_ ? frame.index + lag_frames_ : frame.index;  // the first frame's is there at once
   waiting_.reset();
@@ -46,7 +64,8 @@ std::optional<FrameSegmentation> LaggedScheduler::take() {
   return out;
 }
 
-ThreadedScheduler::ThreadedScheduler(MaskSourceBase& source) : source_(source), worker_([this] { work(); }) {}
+ThreadedScheduler::ThreadedScheduler(MaskSourceBase& source, std::size_t interval_frames)
+    : source_(source), interval_frames_(std::max<std::size_t>(interval_frames, 1)), worker_([this] { work(); }) {}
 
 ThreadedScheduler::~ThreadedScheduler() {
   {
@@ -66,8 +85,16 @@ void ThreadedScheduler::offer(const FrameImage& frame) {
 }
 
 void ThreadedScheduler::keep(std::size_t frame) {
-  std::lock_guard lock(mutex_);
-  if (waiting_ && waiting_->index == frame) keep_waiting_ = true;
+  {
+    std::lock_guard lock(mutex_);
+    if (waiting_ && waiting_->index == frame) keep_waiting_ = true;
+  }
+  wake_worker_.notify_one();  // a kept frame may start before the interval is over
+}
+
+bool ThreadedScheduler::may_start() const {
+  return waiting_.has_value() &&
+         interval_allows(starts_, keep_waiting_, last_start_, interval_frames_, waiting_->index);
 }
 
 std::optional<FrameSegmentation> ThreadedScheduler::take() {
@@ -83,11 +110,13 @@ std::optional<FrameSegmentation> ThreadedScheduler::take() {
 void ThreadedScheduler::work() {
   std::unique_lock lock(mutex_);
   while (true) {
-    wake_worker_.wait(lock, [&] { return stop_ || waiting_.has_value(); });
+    wake_worker_.wait(lock, [&] { return stop_ || may_start(); });
     if (stop_) return;
     const FrameImage frame = std::move(*waiting_);
     waiting_.reset();
     keep_waiting_ = false;
+    ++starts_;
+    last_start_ = frame.index;
     lock.unlock();
     std::optional<FrameSegmentation> result;
     std::exception_ptr error;

@@ -15,6 +15,12 @@
 //     `lag_frames` frames after the frame it belongs to, and the worker counts as busy until then.
 //     lag 0 is the sync policy (each frame gets its own mask); lag L > 0 is the async policy of a
 //     --sequential run, a deterministic stand-in for a worker that takes L frame periods.
+// Both take an interval (dynamic.segment_interval_frames): after the start-up frame, a free worker
+// starts a frame only when it is at least `interval` frames after the last frame it started (the
+// first run after start-up starts at once), so that segmentation leaves
+// the cores to tracking and mapping between its runs (mask propagation carries the masks in
+// between); a kept frame (a keyframe) is started as soon as the worker is free. Interval 1: the
+// worker starts whenever it is free.
 #include <condition_variable>
 #include <exception>
 #include <memory>
@@ -45,7 +51,7 @@ class SegmentationScheduler {
 
 class LaggedScheduler final : public SegmentationScheduler {
  public:
-  LaggedScheduler(MaskSourceBase& source, std::size_t lag_frames);
+  LaggedScheduler(MaskSourceBase& source, std::size_t lag_frames, std::size_t interval_frames = 1);
   void offer(const FrameImage& frame) override;
   void keep(std::size_t frame) override;
   std::optional<FrameSegmentation> take() override;
@@ -53,7 +59,10 @@ class LaggedScheduler final : public SegmentationScheduler {
  private:
   MaskSourceBase& source_;
   std::size_t lag_frames_;
+  std::size_t interval_frames_;
   bool started_ = false;
+  std::size_t starts_ = 0;             // frames the worker started on
+  std::size_t last_start_ = 0;         // the frame it last started on
   std::optional<FrameImage> waiting_;  // offered while busy
   bool keep_waiting_ = false;
   std::size_t release_at_ = 0;              // frame at which `busy_` is released
@@ -63,7 +72,7 @@ class LaggedScheduler final : public SegmentationScheduler {
 
 class ThreadedScheduler final : public SegmentationScheduler {
  public:
-  explicit ThreadedScheduler(MaskSourceBase& source);
+  explicit ThreadedScheduler(MaskSourceBase& source, std::size_t interval_frames = 1);
   ~ThreadedScheduler() override;  // stops the worker after its current frame
   ThreadedScheduler(const ThreadedScheduler&) = delete;
   ThreadedScheduler& operator=(const ThreadedScheduler&) = delete;
@@ -73,8 +82,10 @@ class ThreadedScheduler final : public SegmentationScheduler {
 
  private:
   void work();
+  bool may_start() const;  // under mutex_
 
   MaskSourceBase& source_;
+  std::size_t interval_frames_;
   std::mutex mutex_;
   std::condition_variable wake_worker_, result_ready_;
   std::optional<FrameImage> waiting_;
@@ -82,6 +93,8 @@ class ThreadedScheduler final : public SegmentationScheduler {
   std::optional<FrameSegmentation> ready_;
   std::exception_ptr error_;
   bool first_taken_ = false;
+  std::size_t starts_ = 0;
+  std::size_t last_start_ = 0;
   bool stop_ = false;
   std::thread worker_;
 };

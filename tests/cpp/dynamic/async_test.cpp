@@ -114,6 +114,47 @@ TEST(LaggedScheduler, AKeptFrameIsSegmentedBeforeNewerOnes) {
   EXPECT_EQ(source.asked(), (std::vector<std::size_t>{0, 1, 2}));
 }
 
+TEST(LaggedScheduler, TheIntervalSpacesTheStartsAndAKeptFrameStartsAtOnce) {
+  SquareSource source;
+  LaggedScheduler scheduler(source, 0, 3);  // free at once, a start at most every 3 frames
+  std::vector<std::size_t> arrived;
+  for (std::size_t i = 0; i < 9; ++i) {
+    scheduler.offer(frame_at(i));
+    if (i == 5) scheduler.keep(5);  // a keyframe waiting: started at the next offer
+    if (const auto s = scheduler.take()) arrived.push_back(s->frame);
+  }
+  // 0 (start-up), 1 (the first run), 4, the kept 5 (started at frame 6), then 8 (3 after 5).
+  EXPECT_EQ(source.asked(), (std::vector<std::size_t>{0, 1, 4, 5, 8}));
+  EXPECT_EQ(arrived, (std::vector<std::size_t>{0, 1, 4, 5, 8}));
+}
+
+TEST(LaggedScheduler, AnIntervalShorterThanTheLagChangesNothing) {
+  SquareSource lagged, spaced;
+  LaggedScheduler plain(lagged, 3), with_interval(spaced, 3, 3);
+  for (std::size_t i = 0; i < 12; ++i) {
+    plain.offer(frame_at(i));
+    with_interval.offer(frame_at(i));
+  }
+  EXPECT_EQ(lagged.asked(), spaced.asked());
+}
+
+TEST(ThreadedScheduler, TheWorkerWaitsForTheIntervalUnlessAFrameIsKept) {
+  SquareSource source;
+  ThreadedScheduler scheduler(source, 5);
+  scheduler.offer(frame_at(0));
+  ASSERT_TRUE(scheduler.take());  // start-up: frame 0
+  scheduler.offer(frame_at(1));   // the first run starts at once
+  while (source.asked().size() < 2) std::this_thread::yield();
+  scheduler.offer(frame_at(3));  // too soon (1 + 5 = 6): waits
+  scheduler.keep(3);             // a keyframe: starts now
+  while (source.asked().size() < 3) std::this_thread::yield();
+  scheduler.offer(frame_at(4));  // too soon after 3
+  scheduler.offer(frame_at(7));  // replaces 4; still too soon (3 + 5 = 8)
+  scheduler.offer(frame_at(8));  // starts
+  while (source.asked().size() < 4) std::this_thread::yield();
+  EXPECT_EQ(source.asked(), (std::vector<std::size_t>{0, 1, 3, 8}));
+}
+
 TEST(ThreadedScheduler, FirstFrameIsWaitedForThenOnlyTheNewestWaitingFrameIsSegmented) {
   SquareSource source(true);
   ThreadedScheduler scheduler(source);
