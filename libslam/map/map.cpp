@@ -395,7 +395,8 @@ MapRemap Map::absorb(Map& other, const SE3& T_this_other) {
     moved.loop_edges = std::move(loop_edges);
     if (!moved.bow.empty()) places_.add(moved.id, moved.bow);
     awaiting_ += moved.awaiting_mask ? 1 : 0;
-    keyframes_.put(moved.id, std::move(moved));
+    const Id id = moved.id;
+    keyframes_.put(id, std::move(moved));
   }
   for (auto& [old_id, p] : other.points_) {
     MapPoint moved = std::move(p);
@@ -412,7 +413,8 @@ MapRemap Map::absorb(Map& other, const SE3& T_this_other) {
     }
     moved.descriptor_views = std::move(views);
     moved.first_keyframe = remapped(remap.keyframes, moved.first_keyframe);
-    points_.put(moved.id, std::move(moved));
+    const Id id = moved.id;
+    points_.put(id, std::move(moved));
   }
   other.keyframes_.clear();
   other.points_.clear();
