@@ -1,15 +1,12 @@
 #include "feature/orb_extractor.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstring>
-#include <exception>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <queue>
 #include <random>
-#include <thread>
 
 #include "core/error.h"
 #include "core/popcount.h"
@@ -17,46 +14,6 @@
 namespace sp {
 
 namespace {
-
-// Runs body(level) for levels 0..levels-1 on the calling thread and helper threads started for
-// this call (up to OpenCV's thread count, at most kMaxLevelThreads in all), each thread taking the
-// next level not yet taken. Why not cv::parallel_for_: Debian's OpenCV runs it on TBB, and in a
-// live run (--realtime: one frame every 33 ms, the tracking thread idle in between) its workers
-// have gone to sleep by the next frame, so the loop ran at one thread's speed (6.1 ms with one
-// thread or two on Bonn). Threads started for the call cost ~0.1 ms and work at once.
-// Measured in docs/BENCHMARKS.md ("Extraction's own threads").
-constexpr int kMaxLevelThreads = 4;  // level 0 is ~30 % of the pyramid: more threads gain little
-
-template <class Body>
-void for_levels(int levels, const Body& body) {
-  const int threads = std::min({cv::getNumThreads(), kMaxLevelThreads, levels});
-  std::atomic<int> next{0};
-  const auto take_levels = [&] {
-    for (int level = next++; level < levels; level = next++) body(level);
-  };
-  std::vector<std::exception_ptr> errors(static_cast<std::size_t>(std::max(threads - 1, 0)));
-  std::vector<std::thread> helpers;
-  for (std::size_t h = 0; h < errors.size(); ++h) {
-    helpers.emplace_back([&, h] {
-      try {
-        take_levels();
-      } catch (...) {
-        errors[h] = std::current_exception();
-      }
-    });
-  }
-  std::exception_ptr own;
-  try {
-    take_levels();
-  } catch (...) {
-    own = std::current_exception();
-  }
-  for (std::thread& helper : helpers) helper.join();
-  if (own) std::rethrow_exception(own);
-  for (const std::exception_ptr& error : errors) {
-    if (error) std::rethrow_exception(error);
-  }
-}
 
 constexpr int kPad = OrbExtractor::kHalfPatch + 1;  // reflection padding around each level
 constexpr int kFastBorder = 3;                      // FAST needs 3 pixels around its centre
@@ -424,10 +381,10 @@ std::pair<FeatureSet, FeatureSet> OrbExtractor::extract_sides(const cv::Mat& gre
   }
   std::vector<LevelWork> work(static_cast<std::size_t>(levels));
   // Levels are independent until their quotas are settled, and again afterwards: both stages run
-  // level-parallel (for_levels; cv::setNumThreads bounds it). The output does not depend on the
-  // thread count.
-  for_levels(levels, [&](int level) {
-    {
+  // level-parallel (cv::parallel_for_, so cv::setNumThreads governs it). The output does not
+  // depend on the thread count.
+  cv::parallel_for_(cv::Range(0, levels), [&](const cv::Range& range) {
+    for (int level = range.start; level < range.end; ++level) {
       LevelWork& w = work[static_cast<std::size_t>(level)];
       const double scale = scales_[static_cast<std::size_t>(level)];
       w.image = grey;
@@ -463,10 +420,10 @@ std::pair<FeatureSet, FeatureSet> OrbExtractor::extract_sides(const cv::Mat& gre
     w.inside.kept = distribute(w.inside.corners, w.image.size(), inside_quota);
     carried_inside = inside_quota - static_cast<int>(w.inside.kept.size());
   }
-  for_levels(levels, [&](int level) {
-    {
+  cv::parallel_for_(cv::Range(0, levels), [&](const cv::Range& range) {
+    for (int level = range.start; level < range.end; ++level) {
       LevelWork& w = work[static_cast<std::size_t>(level)];
-      if (w.outside.kept.empty() && w.inside.kept.empty()) return;
+      if (w.outside.kept.empty() && w.inside.kept.empty()) continue;
       // Blurring the level and then padding it by reflection equals blurring the padded level
       // (the kernel is symmetric), on fewer pixels.
       cv::Mat blurred_level;
