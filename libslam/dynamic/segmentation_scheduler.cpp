@@ -44,10 +44,9 @@ void LaggedScheduler::offer(const FrameImage& frame) {
   last_start_ = start.index;
   ++starts_;
   busy_ = segment_frame(source_, start);
-  release_at_ = started_ ? frame.index + lag_frames_ : frame.index;  // the first frame's is there at once
+  release_at_ = starts_ > 1 ? frame.index + lag_frames_ : frame.index;  // the first frame's is there at once
   waiting_.reset();
   keep_waiting_ = false;
-  started_ = true;
   if (frame.index >= release_at_) {
     ready_ = std::move(busy_);
     busy_.reset();

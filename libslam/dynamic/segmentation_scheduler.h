@@ -17,10 +17,9 @@
 //     --sequential run, a deterministic stand-in for a worker that takes L frame periods.
 // Both take an interval (dynamic.segment_interval_frames): after the start-up frame, a free worker
 // starts a frame only when it is at least `interval` frames after the last frame it started (the
-// first run after start-up starts at once), so that segmentation leaves
-// the cores to tracking and mapping between its runs (mask propagation carries the masks in
-// between); a kept frame (a keyframe) is started as soon as the worker is free. Interval 1: the
-// worker starts whenever it is free.
+// first run after start-up starts at once), so that segmentation leaves the cores to tracking and
+// mapping between its runs (mask propagation carries the masks in between); a kept frame (a
+// keyframe) is started as soon as the worker is free. Interval 1: it starts whenever it is free.
 #include <condition_variable>
 #include <exception>
 #include <memory>
@@ -60,7 +59,6 @@ class LaggedScheduler final : public SegmentationScheduler {
   MaskSourceBase& source_;
   std::size_t lag_frames_;
   std::size_t interval_frames_;
-  bool started_ = false;
   std::size_t starts_ = 0;             // frames the worker started on
   std::size_t last_start_ = 0;         // the frame it last started on
   std::optional<FrameImage> waiting_;  // offered while busy

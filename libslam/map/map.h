@@ -2,11 +2,13 @@
 // The map: keyframes and map points, owned here and nowhere else, referred to by integer ids.
 //
 // Ownership is settled in one place: the Map holds every KeyFrame and MapPoint by value in
-// id-ordered containers (IdTable: a std::map plus a lookup table by id), and every cross-reference (a keyframe's map
-// points, a point's observations, covisibility edges, the spanning tree) is an id. Iteration is therefore in id order
-// and runs repeat exactly; a culled entity is erased once and its memory is freed. Thread use: the tracking thread
-// reads while local mapping writes; both go through the Map's shared mutex, held only for the short copy-in /
-// write-back steps (see system/), never while optimising.
+// id-ordered containers (IdTable: a std::map plus a lookup table by id), and every
+// cross-reference (a keyframe's map points, a point's observations, covisibility edges, the
+// spanning tree) is an id. Iteration is therefore in id order and runs repeat exactly; a culled
+// entity is erased once and its memory is freed.
+// Thread use: the tracking thread reads while local mapping writes; both go through the Map's
+// shared mutex, held only for the short copy-in / write-back steps (see system/), never while
+// optimising.
 #include <Eigen/Core>
 #include <cstdint>
 #include <deque>
