@@ -331,6 +331,8 @@ std::size_t Tracker::initial_pose(TrackingFrame& frame, const Map& map, SE3& T_c
                                   TrackTimes& times, const PosePrior* prior, bool* prior_used) const {
   *prior_used = false;
   const auto enough = [&](std::size_t count) { return count >= static_cast<std::size_t>(options_.min_motion_matches); };
+  const int min_inliers = options_.min_initial_inliers > 0 ? options_.min_initial_inliers : options_.min_motion_matches;
+  const auto trusted = [&](std::size_t count) { return count >= static_cast<std::size_t>(min_inliers); };
   std::size_t inliers = 0;
   if (velocity_ && lost_frames_ <= options_.motion_model_after_loss) {
     const Stopwatch motion;
@@ -344,9 +346,9 @@ std::size_t Tracker::initial_pose(TrackingFrame& frame, const Map& map, SE3& T_c
     }
     times.motion_ms += motion.milliseconds();
     if (enough(found)) inliers = optimise(frame, map, T_cw, matched, times, prior);
-    *prior_used = prior != nullptr && enough(inliers);
+    *prior_used = prior != nullptr && trusted(inliers);
   }
-  if (!enough(inliers)) {
+  if (!trusted(inliers)) {
     std::fill(matched.begin(), matched.end(), kNoId);
     T_cw = last_T_cw_;
     const Stopwatch reference;
@@ -354,7 +356,7 @@ std::size_t Tracker::initial_pose(TrackingFrame& frame, const Map& map, SE3& T_c
     times.reference_ms += reference.milliseconds();
     inliers = matched_enough ? optimise(frame, map, T_cw, matched, times) : 0;
   }
-  return enough(inliers) ? inliers : 0;
+  return trusted(inliers) ? inliers : 0;
 }
 
 std::size_t Tracker::optimise(const TrackingFrame& frame, const Map& map, SE3& T_cw, std::vector<Id>& matched,

@@ -17,6 +17,10 @@ struct TrackingOptions {
   double motion_radius_px = 7.0;     // search radius for the motion-model prediction, per level scale
   double local_map_radius_px = 3.0;  // search radius for local-map points, per level scale
   int min_motion_matches = 20;       // fewer: fall back to the reference keyframe
+  // Inliers of the first pose estimate (motion model or reference keyframe) to go on to the
+  // local-map search (fewer: the next fallback). 0: min_motion_matches, the inliers gated like the
+  // matches. ORB-SLAM gates at 10 here and lets the local map's min_inliers decide.
+  int min_initial_inliers = 0;
   // The motion-model search keeps only matches whose keypoint orientation changed like most
   // others' since the last frame (ORB-SLAM's rotation-consistency check in frame-to-frame tracking).
   bool motion_rotation_check = false;
@@ -65,6 +69,8 @@ struct TrackingOptions {
     v("motion_radius_px", motion_radius_px, Spec("motion-model search radius [px per level scale]").positive());
     v("local_map_radius_px", local_map_radius_px, Spec("local-map search radius [px per level scale]").positive());
     v("min_motion_matches", min_motion_matches, Spec("matches to accept the motion model").range(3, 10000));
+    v("min_initial_inliers", min_initial_inliers,
+      Spec("inliers of the first pose estimate to go on to the local map (0: min_motion_matches)").range(0, 10000));
     v("motion_rotation_check", motion_rotation_check,
       Spec("motion-model matches must agree on the keypoint orientation change"));
     v("motion_prior_rotation_deg", motion_prior_rotation_deg,

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <functional>
 #include <iterator>
 #include <map>
 #include <set>
@@ -82,6 +83,74 @@ TEST(Tracker, FallsBackToTheReferenceKeyframeWhenTheMotionModelIsWrong) {
   ASSERT_EQ(result.state, TrackingState::Ok);
   EXPECT_LT(translation_error(result.T_cw, turned), kPositionTolerance);
   EXPECT_LT(rotation_error_deg(result.T_cw, turned), kRotationTolerance);
+}
+
+// The frame with only the features of the world points `keep` accepts (as if the others had not
+// been detected: blur, occlusion); those `misplace` accepts get half their depth (outliers: at
+// most 6 m away, a point then lies >= 6 px off in the virtual right image).
+TrackingFrame with_features_of(
+    const SyntheticWorld& world, std::size_t index, const SE3& T_cw, const std::function<bool(int)>& keep,
+    const std::function<bool(int)>& misplace = [](int) { return false; }) {
+  constexpr float kDepthFactor = 0.5f;
+  std::vector<int> visible;
+  const TrackingFrame full = world.frame(index, T_cw, &visible);
+  TrackingFrame frame = full;
+  frame.features.keypoints.clear();
+  frame.features.undistorted.clear();
+  frame.depth.depth.clear();
+  frame.depth.right_u.clear();
+  std::vector<int> rows;
+  for (std::size_t r = 0; r < visible.size(); ++r) {
+    if (!keep(visible[r])) continue;
+    frame.features.keypoints.push_back(full.features.keypoints[r]);
+    frame.features.undistorted.push_back(full.features.undistorted[r]);
+    const float depth = full.depth.depth[r] * (misplace(visible[r]) ? kDepthFactor : 1.0f);
+    frame.depth.depth.push_back(depth);
+    frame.depth.right_u.push_back(static_cast<float>(full.features.keypoints[r].pt.x -
+                                                     SyntheticWorld::kFocal * SyntheticWorld::kBaseline / depth));
+    rows.push_back(static_cast<int>(r));
+  }
+  frame.features.descriptors = cv::Mat(static_cast<int>(rows.size()), full.features.descriptors.cols, CV_8UC1);
+  for (std::size_t r = 0; r < rows.size(); ++r)
+    full.features.descriptors.row(rows[r]).copyTo(frame.features.descriptors.row(static_cast<int>(r)));
+  return frame;
+}
+
+// The first pose estimate's inlier gate (tracking.min_initial_inliers): the last frame saw only
+// the even-numbered points; the next sees the odd ones and 25 even ones, 12 of them with a wrong
+// depth, so the motion model finds 25 matches (enough: min_motion_matches is 20) and 13 inliers.
+// Gated at 10 that pose goes straight on to the local map, which finds the odd points from the
+// keyframe; gated at min_motion_matches (the default) the reference keyframe is matched first.
+// Either way the pose is exact.
+TEST(Tracker, AMotionModelPoseWithFewInliersGoesOnToTheLocalMapWhenTheGateAllowsIt) {
+  const SyntheticWorld world(800);
+  constexpr int kEvenSeen = 25, kEvenMisplaced = 12;  // inliers 13: between the two gates
+  for (const int gate : {0, 10}) {
+    TrackingOptions options;
+    options.min_initial_inliers = gate;
+    options.keyframe_max_frames = 100;  // no keyframe from the partial frames
+    Tracker tracker = make_tracker(options);
+    Atlas atlas;
+    std::size_t i = 0;
+    const auto pose = [](std::size_t k) { return camera_pose({0.01 * static_cast<double>(k), 0, 0}, 0.0); };
+    for (; i < 4; ++i) ASSERT_EQ(tracker.track(world.frame(i, pose(i)), atlas).state, TrackingState::Ok);
+    const auto even = [](int point) { return point % 2 == 0; };
+    ASSERT_EQ(tracker.track(with_features_of(world, i, pose(i), even), atlas).state, TrackingState::Ok);
+    ++i;
+    int even_kept = 0, even_misplaced = 0;
+    const auto odd_and_a_few_even = [&](int point) { return !even(point) || even_kept++ < kEvenSeen; };
+    const auto misplaced = [&](int point) { return even(point) && even_misplaced++ < kEvenMisplaced; };
+    const TrackResult result = tracker.track(with_features_of(world, i, pose(i), odd_and_a_few_even, misplaced), atlas);
+    ASSERT_EQ(result.state, TrackingState::Ok) << "gate " << gate;
+    EXPECT_LT(translation_error(result.T_cw, pose(i)), kPositionTolerance) << "gate " << gate;
+    EXPECT_LT(rotation_error_deg(result.T_cw, pose(i)), kRotationTolerance) << "gate " << gate;
+    EXPECT_GT(result.inliers, 200u) << "gate " << gate;  // the odd points, from the local map
+    if (gate == 10) {
+      EXPECT_EQ(result.times.reference_ms, 0.0) << "the motion model's pose was enough";
+    } else {
+      EXPECT_GT(result.times.reference_ms, 0.0) << "below min_motion_matches: the reference keyframe is tried";
+    }
+  }
 }
 
 // No features: recently lost for lost_after_frames frames, then lost; the next frame starts a new
