@@ -19,6 +19,7 @@ from stillpoint.cli import (
     model,
     place,
     report,
+    residuals,
     run,
     sim,
     timing,
@@ -43,6 +44,7 @@ SUBCOMMANDS = (
     config,
     dataset,
     timing,
+    residuals,
     view,
     report,
 )

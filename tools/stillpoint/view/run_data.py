@@ -39,6 +39,8 @@ class FrameFeatures:
     y: np.ndarray
     level: np.ndarray
     point: np.ndarray  # map point id per keypoint, -1 none
+    t: float = float("nan")  # the frame's stamp [s]
+    map: int = 0  # the atlas map the point ids belong to
 
     @property
     def tracked(self) -> np.ndarray:
@@ -110,6 +112,8 @@ def features_of(entry: dict) -> FrameFeatures:
         np.asarray(entry["y"], float),
         np.asarray(entry["level"], int),
         np.asarray(entry["point"], np.int64),
+        float(entry.get("t", "nan")),
+        int(entry.get("map", 0)),
     )
 
 
