@@ -144,6 +144,7 @@ def test_the_command_reads_a_run_and_a_sequence_and_pools_by_streak(tmp_path, ca
     out = capsys.readouterr().out
     assert "1 of 90 compared matches lie more than 8 px off" in out
     assert "streak 5-10 px" in out  # 0.5 rad/s over 20 ms at 500 px: a 5 px streak
+    assert "warning" not in out
     assert main.main(["residuals", str(run), "--sequence", str(sequence), "--format", "csv"]) == 0
     table = list(csv.DictReader(io.StringIO(capsys.readouterr().out)))
     assert [int(row["frame"]) for row in table] == list(range(len(STAMPS)))
@@ -166,3 +167,9 @@ def test_bad_input_gets_a_message_naming_what_is_missing(tmp_path, capsys):
     assert main.main(["residuals", str(tmp_path / "nowhere"), "--sequence", str(sequence)]) == 1
     assert "no such run folder" in capsys.readouterr().err
     assert main.main(["residuals", str(run), "--sequence", str(sequence), "--outlier-px", "0"]) == 1
+    capsys.readouterr()
+    (sequence / "sim.json").write_text(
+        json.dumps({"camera": {"fx": 400.0, "fy": 400.0, "cx": 300.0, "cy": 200.0}})
+    )
+    assert main.main(["residuals", str(run), "--sequence", str(sequence)]) == 0  # another camera: all off
+    assert "warning: most matches are off" in capsys.readouterr().out

@@ -27,6 +27,7 @@ from stillpoint.sim.generate import DEPTH_FACTOR
 from stillpoint.view.run_data import read_features
 
 STAMP_TOLERANCE_S = 1e-3  # a depth image belongs to a frame when their stamps are this close
+MOST_WRONG_SHARE = 0.5  # more wrong matches than this share: the run is likely of another sequence
 STAMP_DIGITS = 6  # stamps of features.jsonl and CameraTrajectory.txt agree to this many decimals
 STREAK_RANGES = {  # [px] the summary's rows
     "sharp (streak < 5 px)": (0.0, 5.0),
@@ -203,6 +204,10 @@ def show(run: Path, sequence: Path, outlier_px: float, style: str) -> int:
     compared = sum(r.compared for r in rows)
     wrong = sum(r.outliers for r in rows)
     print(f"\n{wrong} of {compared} compared matches lie more than {outlier_px:g} px off ({run})")
+    if compared and wrong > MOST_WRONG_SHARE * compared:
+        print(
+            f"warning: most matches are off: was {run} run on {sequence} (the same frames, from its start)?"
+        )
     pooled = pooled_by_streak(rows, STREAK_RANGES)
     summary = [[name, *values] for name, values in pooled.items()]
     headers = [
