@@ -109,6 +109,20 @@ def _depth_at_pixel(depth: np.ndarray, pixel: np.ndarray) -> float:
     return value if np.isfinite(value) and value > 0 else 0.0
 
 
+def _along_streak(
+    residual: np.ndarray, start: np.ndarray | None, end: np.ndarray | None
+) -> tuple[float, float, float] | None:
+    """The residual's signed component along the streak start -> end, its size across it, and
+    the streak's length [px]; None when the streak has no direction."""
+    if start is None or end is None or np.linalg.norm(end - start) < MIN_STREAK_PX:
+        return None
+    streak = end - start
+    length = float(np.linalg.norm(streak))
+    along = float(residual @ streak) / length
+    across = abs(float(residual[0] * streak[1] - residual[1] * streak[0])) / length
+    return along, across, length
+
+
 def _median(values: list[float]) -> float | None:
     return float(np.median(values)) if values else None
 
@@ -130,30 +144,27 @@ def match_residuals(
         streak_ends = (pose_at(tracked.t - exposure_s / 2), pose_at(tracked.t + exposure_s / 2))
         residuals, along, across, streaks, pnp_points, pnp_pixels = [], [], [], [], [], []
         for pixel, point in zip(tracked.pixels, tracked.points):
-            point = (tracked.map, int(point))
-            if point not in reference:
+            key = (tracked.map, int(point))
+            if key not in reference:
                 depth = depth_at(tracked.t) if depth is None else depth
                 z = _depth_at_pixel(depth, pixel)
                 if z > 0:
-                    reference[point] = camera.back_project(T_wc, pixel, z)
+                    reference[key] = camera.back_project(T_wc, pixel, z)
                 continue
-            seen = camera.project(T_wc, reference[point])
+            seen = camera.project(T_wc, reference[key])
             if seen is None:
                 continue
             d = pixel - seen
             residuals.append(float(np.linalg.norm(d)))
-            pnp_points.append(reference[point])
+            pnp_points.append(reference[key])
             pnp_pixels.append(pixel)
             if exposure_s <= 0 or residuals[-1] > outlier_px:
                 continue
-            start, end = (camera.project(T, reference[point]) for T in streak_ends)
-            if start is None or end is None or np.linalg.norm(end - start) < MIN_STREAK_PX:
-                continue
-            streak = end - start
-            length = float(np.linalg.norm(streak))
-            along.append(float(d @ streak) / length)
-            across.append(abs(float(d[0] * streak[1] - d[1] * streak[0])) / length)
-            streaks.append(length)
+            split = _along_streak(d, *(camera.project(T, reference[key]) for T in streak_ends))
+            if split is not None:
+                along.append(split[0])
+                across.append(split[1])
+                streaks.append(split[2])
         pose_mm, pose_deg = _pose_error(camera, T_wc, pnp_points, pnp_pixels, outlier_px)
         out.append(
             FrameResiduals(
