@@ -16,5 +16,9 @@ echo "[test] ctest"
 (cd "$BUILD_DIR" && ctest --output-on-failure --no-tests=error -j "$(nproc)")
 
 echo "[test] pytest"
-# pytest exits 5 when it collects no test, so an empty suite fails here too.
-(cd "$ROOT" && "$ROOT/.venv/bin/python" -m pytest "$@")
+# pytest exits 5 when it collects no test, so an empty suite fails here too. The suite runs on
+# one worker per core (pytest-xdist; STILLPOINT_TEST_WORKERS overrides, 0: in this process): most
+# of its time is single-threaded simulation and SLAM runs, 48 -> 33 min on 2 cores. The slowest
+# tests are listed at the end.
+WORKERS="${STILLPOINT_TEST_WORKERS:-auto}"
+(cd "$ROOT" && "$ROOT/.venv/bin/python" -m pytest -n "$WORKERS" --durations=15 "$@")
