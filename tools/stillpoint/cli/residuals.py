@@ -4,6 +4,7 @@ sequence's exact ground truth, per frame (stillpoint/core/match_residuals.py say
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 
@@ -222,3 +223,10 @@ def show(run: Path, sequence: Path, outlier_px: float, style: str) -> int:
     ]
     print(format_table(headers, summary, style, digits=2), end="")
     return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """`stillpoint residuals ARGS` (the one entry-point signature of every cli module)."""
+    from stillpoint.cli.main import main as stillpoint_main
+
+    return stillpoint_main(["residuals", *(argv or [])])
