@@ -18,7 +18,7 @@ echo "[test] ctest"
 echo "[test] pytest"
 # pytest exits 5 when it collects no test, so an empty suite fails here too. The suite runs on
 # one worker per core (pytest-xdist; STILLPOINT_TEST_WORKERS overrides, 0: in this process): most
-# of its time is single-threaded simulation and SLAM runs, 48 -> 33 min on 2 cores. The slowest
-# tests are listed at the end.
+# of its time is single-threaded simulation and SLAM runs: 48 -> 25 min on 2 cores (the whole
+# command 57 -> 30 min from a clean clone). The slowest tests are listed at the end.
 WORKERS="${STILLPOINT_TEST_WORKERS:-auto}"
 (cd "$ROOT" && "$ROOT/.venv/bin/python" -m pytest -n "$WORKERS" --durations=15 "$@")
