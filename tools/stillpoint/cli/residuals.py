@@ -22,6 +22,7 @@ from stillpoint.core.match_residuals import (
 )
 from stillpoint.core.tables import format_table
 from stillpoint.errors import StillpointError
+from stillpoint.io.datasets import listed_images
 from stillpoint.io.json_files import load_json
 from stillpoint.io.trajectory_files import read_tum
 from stillpoint.sim.generate import DEPTH_FACTOR
@@ -95,15 +96,14 @@ def _pose_at(groundtruth: Path):
     stamps = np.asarray(trajectory.timestamps, float)
     if len(stamps) < 2:
         raise StillpointError(f"{groundtruth}: fewer than two poses")
-    rotations = Rotation.from_quat(np.roll(trajectory.orientations_quat_wxyz, -1, axis=1))  # xyzw
-    slerp = Slerp(stamps, rotations)
-    positions = trajectory.positions_xyz
+    poses = np.asarray(trajectory.poses_se3)
+    slerp = Slerp(stamps, Rotation.from_matrix(poses[:, :3, :3]))
 
     def pose_at(t: float) -> np.ndarray:
         t = float(np.clip(t, stamps[0], stamps[-1]))
         T = np.eye(4)
         T[:3, :3] = slerp([t]).as_matrix()[0]
-        T[:3, 3] = [np.interp(t, stamps, positions[:, axis]) for axis in range(3)]
+        T[:3, 3] = [np.interp(t, stamps, poses[:, axis, 3]) for axis in range(3)]
         return T
 
     return pose_at
@@ -113,11 +113,7 @@ def _depth_at(sequence: Path):
     listing = sequence / "depth.txt"
     if not listing.is_file():
         raise StillpointError(f"{listing}: missing; residuals need an RGB-D sequence's depth images")
-    entries = []
-    for line in listing.read_text().splitlines():
-        fields = line.split()
-        if len(fields) >= 2 and not line.startswith("#"):
-            entries.append((float(fields[0]), sequence / fields[1]))
+    entries = listed_images(listing, sequence)
     stamps = np.array([t for t, _ in entries])
 
     def depth_at(t: float) -> np.ndarray:
@@ -138,13 +134,7 @@ def _estimate(run: Path) -> dict[float, np.ndarray]:
     if not path.is_file():
         return {}
     trajectory = read_tum(path)
-    rotations = Rotation.from_quat(np.roll(trajectory.orientations_quat_wxyz, -1, axis=1)).as_matrix()
-    poses = {}
-    for t, position, rotation in zip(trajectory.timestamps, trajectory.positions_xyz, rotations):
-        T = np.eye(4)
-        T[:3, :3], T[:3, 3] = rotation, position
-        poses[round(float(t), STAMP_DIGITS)] = T
-    return poses
+    return {round(float(t), STAMP_DIGITS): T for t, T in zip(trajectory.timestamps, trajectory.poses_se3)}
 
 
 def residuals_of(run: Path, sequence: Path, outlier_px: float) -> list[FrameResiduals]:

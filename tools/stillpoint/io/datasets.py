@@ -71,7 +71,11 @@ def find_groundtruth(dataset: Path) -> Path | None:
     return None
 
 
-def _listed_images(path: Path, root: Path, separator: str | None, scale: float) -> list[tuple[float, Path]]:
+def listed_images(
+    path: Path, root: Path, separator: str | None = None, scale: float = 1.0
+) -> list[tuple[float, Path]]:
+    """(time [s], image path under root) per line of a 'timestamp image' list (TUM rgb.txt /
+    depth.txt, EuRoC data.csv with separator ',' and scale 1e9)."""
     frames = []
     for line in path.read_text().splitlines():
         text = line.strip()
@@ -95,12 +99,12 @@ def frame_images(dataset: Path) -> list[tuple[float, Path]]:
     manifest = dataset / "dataset.yaml"
     if manifest.is_file():
         listed = (yaml.safe_load(manifest.read_text()) or {}).get("frames", "frames.txt")
-        return _listed_images(dataset / listed, dataset, None, 1.0)
+        return listed_images(dataset / listed, dataset, None, 1.0)
     if (dataset / "rgb.txt").is_file():
-        return _listed_images(dataset / "rgb.txt", dataset, None, 1.0)
+        return listed_images(dataset / "rgb.txt", dataset, None, 1.0)
     euroc = dataset / "mav0" / "cam0"
     if (euroc / "data.csv").is_file():
-        return _listed_images(euroc / "data.csv", euroc / "data", ",", NANOSECONDS)
+        return listed_images(euroc / "data.csv", euroc / "data", ",", NANOSECONDS)
     if (dataset / "times.txt").is_file():
         stamps = frame_timestamps(dataset / "times.txt")
         return [(float(t), dataset / "image_0" / f"{i:06d}.png") for i, t in enumerate(stamps)]
